@@ -1,0 +1,67 @@
+"""Tabular Q-learning as pure JAX functions over a (num_states, num_actions) array.
+
+It knows nothing of robots: states are integer indices (see `Discretiser`), actions
+integers, rewards floats. Defaults are the ARS paper's (alpha 0.1, gamma 0.9).
+"""
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+
+@struct.dataclass
+class QLearningConfig:
+    """Hyperparameters; pytree fields, so a grid of them can be vmapped."""
+
+    alpha: float = 0.1
+    gamma: float = 0.9
+    epsilon: float = 0.1
+
+
+def init(num_states: int, num_actions: int) -> jax.Array:
+    """A zero Q-table. With zeros, the greedy action is action 0 wherever nothing has
+    been learned (`argmax` returns the first maximum), so an env's action 0 should be
+    its "do nothing" action."""
+    return jnp.zeros((num_states, num_actions), jnp.float32)
+
+
+def greedy(q: jax.Array, state: jax.Array) -> jax.Array:
+    """argmax_a Q(s, a); ties go to the lowest action index."""
+    return jnp.argmax(q[state], axis=-1).astype(jnp.int32)
+
+
+def act(q: jax.Array, state: jax.Array, key: jax.Array, epsilon: jax.Array) -> jax.Array:
+    """epsilon-greedy action for one state index (vmap for a batch)."""
+    k_explore, k_action = jax.random.split(key)
+    explore = jax.random.uniform(k_explore) < epsilon
+    random_action = jax.random.randint(k_action, (), 0, q.shape[-1])
+    return jnp.where(explore, random_action, greedy(q, state)).astype(jnp.int32)
+
+
+def td_error(q: jax.Array, state: jax.Array, action: jax.Array, reward: jax.Array,
+             next_state: jax.Array, terminal: jax.Array, gamma: jax.Array) -> jax.Array:
+    """R + gamma * max_a' Q(s', a') - Q(s, a); no bootstrap from a terminal state."""
+    target = reward + gamma * (1.0 - terminal) * q[next_state].max(-1)
+    return target - q[state, action]
+
+
+def update(q: jax.Array, state: jax.Array, action: jax.Array, reward: jax.Array,
+           next_state: jax.Array, terminal: jax.Array, config: QLearningConfig,
+           mask: jax.Array | None = None) -> jax.Array:
+    """One Q-learning update for a batch of transitions (all arguments (B,)).
+
+    With B = 1 this is exactly Q(s,a) += alpha [R + gamma max Q(s',a') - Q(s,a)].
+    Transitions that share a (s, a) cell in the same batch are averaged, so the step
+    size per cell stays alpha whatever the batch size. `mask` (B,) drops transitions.
+    """
+    state, action = jnp.atleast_1d(state), jnp.atleast_1d(action)
+    delta = td_error(q, state, action, jnp.atleast_1d(reward), jnp.atleast_1d(next_state),
+                     jnp.atleast_1d(terminal), config.gamma)
+    weight = jnp.ones_like(delta) if mask is None else jnp.atleast_1d(mask).astype(delta.dtype)
+    # Count same-cell transitions pairwise (B x B) rather than scattering into a
+    # table-sized buffer: the table may be large and vmapped over many grid cells.
+    same = (state[:, None] == state[None, :]) & (action[:, None] == action[None, :])
+    count = (same * weight[None, :]).sum(1)
+    step = config.alpha * delta * weight / jnp.maximum(count, 1.0)
+    return q.at[state, action].add(step)

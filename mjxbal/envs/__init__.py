@@ -1,0 +1,31 @@
+"""Robot environments: `make(name)` returns an env with pure `reset(key, params)` and
+`step(state, action, params)` methods (see `base.State`)."""
+from __future__ import annotations
+
+from typing import Any, Callable
+
+from mjxbal.envs.base import PushParams, State
+
+_REGISTRY: dict[str, Callable[..., Any]] = {}
+
+
+def _ars(**overrides: Any) -> Any:
+    import dataclasses
+
+    from mjxbal.envs.ars import ArsConfig, ArsEnv
+    return ArsEnv(dataclasses.replace(ArsConfig(), **overrides))
+
+
+_REGISTRY["ars"] = _ars
+ROBOTS: tuple[str, ...] = tuple(_REGISTRY)
+
+
+def make(name: str, **config: Any) -> Any:
+    """Build the env of robot `name`; keyword arguments override its config fields,
+    e.g. `make("ars", episode_time=3.0)`."""
+    if name not in _REGISTRY:
+        raise ValueError(f"unknown robot {name!r}; known: {', '.join(ROBOTS)}")
+    return _REGISTRY[name](**config)
+
+
+__all__ = ["ROBOTS", "PushParams", "State", "make"]

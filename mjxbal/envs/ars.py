@@ -1,0 +1,183 @@
+"""`ars`: a 70 kg humanoid standing on flat feet, pushed on the trunk, that may swing
+its arms to keep its balance (the arm rotation strategy; SPEC section 1).
+
+The legs run the fixed standing controller of `ars_balance`; the agent's discrete action
+picks shoulder torques. Observations are the paper's four features, each as a forward
+(x) and a leftward (y) component:
+
+    [com_x, com_y, com_vel_x, com_vel_y, lean_fwd, lean_left, lean_rate_fwd, lean_rate_left]
+
+with the CoM relative to the support centre (midpoint of the ankles on the floor) and
+the lean being the trunk's tilt from vertical.
+"""
+from __future__ import annotations
+
+import dataclasses
+import itertools
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from mjxbal.envs import ars_balance, base
+from mjxbal.envs.base import PushParams, State
+
+LEG_JOINTS = ("hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+ARM_JOINTS = ("shoulder_pitch", "shoulder_roll")
+FORBIDDEN_FLOOR_GEOMS = ("left_hand", "right_hand", "left_knee", "right_knee", "torso", "head")
+FEATURE_NAMES = ("com_x", "com_y", "com_vel_x", "com_vel_y",
+                 "lean_fwd", "lean_left", "lean_rate_fwd", "lean_rate_left")
+
+
+@dataclasses.dataclass(frozen=True)
+class ArsConfig:
+    """Task settings. Rewards and the failure rule are the paper's; the feature ranges
+    are ours (the paper gives none): the CoM must stay over the feet (heel 0.07 m behind
+    the ankle, toes 0.19 m ahead, outer edges 0.14 m to the side) and the trunk within
+    35 degrees of vertical."""
+
+    control_dt: float = 0.02          # the agent acts at 50 Hz
+    episode_time: float = 2.0         # s; push at 0.2 s, then 1.7 s to recover (falls show within 1 s)
+    arm_torque: float = 40.0          # N·m per shoulder joint for a non-zero action
+    arm_hold_kp: float = 100.0        # arms held at their sides by a PD ...
+    arm_hold_kd: float = 10.0         # ... which the ARS torques add to
+    feature_low: tuple[float, ...] = (-0.07, -0.14, -1.5, -1.5, -0.6, -0.6, -4.0, -4.0)
+    feature_high: tuple[float, ...] = (0.19, 0.14, 1.5, 1.5, 0.6, 0.6, 4.0, 4.0)
+    # Half-widths of the region a tabular learner should resolve (a hint for its
+    # discretiser): CoM 6 cm, CoM speed 0.3 m/s, lean 0.15 rad, lean rate 0.6 rad/s.
+    state_scale: tuple[float, ...] = (0.06, 0.06, 0.3, 0.3, 0.15, 0.15, 0.6, 0.6)
+    reward_fail: float = -4.0
+    reward_alive: float = 2.0
+    reward_calm: float = 3.0
+    calm_speed: float = 0.05          # m/s of the CoM and ...
+    calm_rate: float = 0.1            # ... rad/s of the trunk under which the robot is "calm"
+    init_noise: float = 0.0           # std of joint-angle noise at reset, rad
+    gains: ars_balance.BalanceGains = ars_balance.BalanceGains()
+
+
+def _arm_actions() -> np.ndarray:
+    """The 9 discrete actions: shoulder pitch and roll directions in {-1, 0, +1}, the
+    same for both arms, so that the arms swing together in any vertical plane.
+    Action 0 is (0, 0): arms held, the baseline."""
+    combos = sorted(itertools.product((-1, 0, 1), repeat=2), key=lambda c: (c != (0, 0), c))
+    return np.array(combos, np.float32)
+
+
+class ArsEnv:
+    """The `ars` push-recovery env: `reset(key, params)` and `step(state, action, params)`
+    are pure; `params` is a `PushParams` (vmap over it for a grid of pushes)."""
+
+    name = "ars"
+
+    def __init__(self, config: ArsConfig = ArsConfig()):
+        self.config = config
+        self.mj_model, self.model = base.load_model("ars_humanoid.xml")
+        m = self.mj_model
+        self.dt = float(m.opt.timestep)
+        self.n_substeps = int(round(config.control_dt / self.dt))
+        self.max_steps = int(round(config.episode_time / config.control_dt))
+        self.actions = jnp.asarray(_arm_actions())
+        self.num_actions = int(self.actions.shape[0])
+        self.observation_size = len(FEATURE_NAMES)
+        self.feature_low = jnp.asarray(config.feature_low, jnp.float32)
+        self.feature_high = jnp.asarray(config.feature_high, jnp.float32)
+
+        body = lambda n: m.body(n).id  # noqa: E731
+        self.trunk = body("trunk")
+        self.feet = np.array([body("left_foot"), body("right_foot")])
+        self.forbidden_geoms = jnp.array([m.geom(g).id for g in FORBIDDEN_FLOOR_GEOMS])
+        self.body_mass = jnp.asarray(m.body_mass, jnp.float32)
+        self.body_rootid = jnp.asarray(m.body_rootid)
+
+        def joint_addr(names):
+            ids = [m.joint(n).id for n in names]
+            return (np.array([m.jnt_qposadr[i] for i in ids]),
+                    np.array([m.jnt_dofadr[i] for i in ids]))
+
+        sides = ("left", "right")
+        self.leg_q, self.leg_v = {}, {}
+        for j in LEG_JOINTS:
+            self.leg_q[j], self.leg_v[j] = joint_addr([f"{s}_{j}" for s in sides])
+        self.arm_q, self.arm_v = joint_addr([f"{s}_{j}" for s in sides for j in ARM_JOINTS])
+        act = lambda n: m.actuator(n).id  # noqa: E731
+        self.leg_act = {j: np.array([act(f"{s}_{j}") for s in sides]) for j in LEG_JOINTS}
+        self.arm_act = np.array([act(f"{s}_{j}") for s in sides for j in ARM_JOINTS])
+        self.ctrl_low = jnp.asarray(m.actuator_ctrlrange[:, 0], jnp.float32)
+        self.ctrl_high = jnp.asarray(m.actuator_ctrlrange[:, 1], jnp.float32)
+        self.qpos0 = jnp.asarray(m.qpos0, jnp.float32)
+        self.leg_qpos_adr = np.concatenate([self.leg_q[j] for j in LEG_JOINTS])
+
+    # ---- sensing ---------------------------------------------------------------
+    def _kinematics(self, data):
+        com, com_vel = base.com_state(data, self.body_mass, self.body_rootid, self.trunk)
+        ankles = data.xpos[self.feet]
+        support = ankles.mean(0).at[2].set(0.0)
+        tilt = base.tilt_angles(data.xmat[self.trunk])
+        omega = data.cvel[self.trunk, :3]
+        tilt_rate = jnp.stack([omega[1], -omega[0]])  # +y rotation tips forward, +x tips right
+        return com, com_vel, ankles.mean(0), support, tilt, tilt_rate
+
+    def features(self, data) -> jax.Array:
+        """The eight balance features (see the module docstring)."""
+        com, com_vel, _, support, tilt, tilt_rate = self._kinematics(data)
+        return jnp.concatenate([(com - support)[:2], com_vel[:2], tilt, tilt_rate])
+
+    # ---- control ---------------------------------------------------------------
+    def _ctrl(self, data, action: jax.Array) -> jax.Array:
+        com, com_vel, ankle_mid, _, tilt, tilt_rate = self._kinematics(data)
+        q = {j: data.qpos[a] for j, a in self.leg_q.items()}
+        qd = {j: data.qvel[a] for j, a in self.leg_v.items()}
+        legs = ars_balance.leg_torques(self.config.gains, q, qd, ankle_mid, com, com_vel,
+                                       tilt, tilt_rate)
+        ctrl = jnp.zeros(self.mj_model.nu, jnp.float32)
+        for j, ids in self.leg_act.items():
+            ctrl = ctrl.at[ids].set(legs[j])
+        c = self.config
+        arm_q = data.qpos[self.arm_q] - self.qpos0[self.arm_q]
+        hold = -c.arm_hold_kp * arm_q - c.arm_hold_kd * data.qvel[self.arm_v]
+        swing = c.arm_torque * jnp.tile(self.actions[action], 2)
+        ctrl = ctrl.at[self.arm_act].set(hold + swing)
+        return jnp.clip(ctrl, self.ctrl_low, self.ctrl_high)
+
+    # ---- env API ---------------------------------------------------------------
+    def reset(self, key: jax.Array, params: PushParams) -> State:
+        """Standing still, arms at the sides; optional joint noise from `key`."""
+        del params
+        qpos = self.qpos0
+        noise = self.config.init_noise * jax.random.normal(key, (len(self.leg_qpos_adr),))
+        qpos = qpos.at[self.leg_qpos_adr].add(noise)
+        data = base.mjx.make_data(self.model).replace(qpos=qpos)
+        data = base.mjx.forward(self.model, data)
+        zero = jnp.zeros((), jnp.float32)
+        return State(data=data, obs=self.features(data), reward=zero, done=zero,
+                     failed=zero, step=jnp.zeros((), jnp.int32),
+                     info={"floor_contact": zero, "nonfinite": zero})
+
+    def step(self, state: State, action: jax.Array, params: PushParams) -> State:
+        """One control period: hold the arm action, run the leg controller and the push
+        at the physics rate, then score the new state."""
+
+        def before(d, k):
+            d = d.replace(ctrl=self._ctrl(d, action))
+            return base.apply_body_force(d, self.trunk, base.push_force(params, k, self.dt))
+
+        data = base.substeps(self.model, state.data, self.n_substeps, before,
+                             state.step * self.n_substeps)
+        obs = self.features(data)
+        finite = base.is_finite(data)
+        obs = jnp.where(finite, obs, 0.0)
+        in_range = ((obs >= self.feature_low) & (obs <= self.feature_high)).all()
+        contact = base.floor_contacts(data, self.forbidden_geoms).max()
+        failed_now = (~in_range) | (contact > 0) | (~finite)
+
+        c = self.config
+        calm = (jnp.abs(obs[2:4]).max() < c.calm_speed) & (jnp.abs(obs[6:8]).max() < c.calm_rate)
+        reward = jnp.where(failed_now, c.reward_fail,
+                           jnp.where(calm, c.reward_calm, c.reward_alive))
+        step = state.step + 1
+        failed = jnp.maximum(state.failed, failed_now.astype(jnp.float32))
+        done = jnp.maximum(failed, (step >= self.max_steps).astype(jnp.float32))
+        info = {"floor_contact": jnp.maximum(state.info["floor_contact"], contact),
+                "nonfinite": jnp.maximum(state.info["nonfinite"], (~finite).astype(jnp.float32))}
+        return State(data=data, obs=obs, reward=reward.astype(jnp.float32), done=done,
+                     failed=failed, step=step, info=info)

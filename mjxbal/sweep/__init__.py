@@ -1,0 +1,1 @@
+"""The impulse sweep: `python -m mjxbal.sweep --robot NAME` (see `cli`)."""

@@ -1,0 +1,5 @@
+import sys
+
+from mjxbal.sweep.cli import main
+
+sys.exit(main())

@@ -1,0 +1,144 @@
+"""`python -m mjxbal.sweep`: the impulse-range sweep of one robot, written as
+sweep.csv, sweep.json and polar.png under --out, with the table printed."""
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import sys
+import time
+from typing import Sequence
+
+from mjxbal.envs import ROBOTS
+from mjxbal.sweep import ars as ars_sweep
+
+
+class UsageError(Exception):
+    """Bad input: reported as one line, exit code 2."""
+
+
+def parser() -> argparse.ArgumentParser:
+    d = ars_sweep.SweepSettings()
+    p = argparse.ArgumentParser(
+        prog="python -m mjxbal.sweep",
+        description="Largest push impulse survived per direction, baseline vs learned.")
+    p.add_argument("--robot", default="ars", help=f"one of: {', '.join(ROBOTS)}")
+    p.add_argument("--directions", type=int, default=d.directions,
+                   help="push directions, evenly spaced (default 12: every 30 deg)")
+    p.add_argument("--resolution", type=float, default=d.resolution, help="impulse step, N·s")
+    p.add_argument("--max-impulse", type=float, default=d.max_impulse, help="largest impulse tried, N·s")
+    p.add_argument("--episodes", type=int, default=d.episodes,
+                   help="training episodes per env (shared) or per push cell (per-push)")
+    p.add_argument("--envs", type=int, default=d.envs, help="parallel envs of the shared protocol")
+    p.add_argument("--bins", type=int, default=d.bins, help="discretiser cells per feature")
+    p.add_argument("--chunk", type=int, default=d.chunk, help="envs per vmapped chunk")
+    p.add_argument("--seed", type=int, default=d.seed)
+    p.add_argument("--policy", default=d.policy, choices=ars_sweep.POLICIES,
+                   help="shared: one Q-table over random pushes (default); "
+                        "per-push: the paper's one table per push setting")
+    p.add_argument("--out", default=None, help="output folder (default results/<robot>/)")
+    return p
+
+
+def validate(args: argparse.Namespace) -> None:
+    if args.robot not in ROBOTS:
+        raise UsageError(f"unknown robot {args.robot!r}; known: {', '.join(ROBOTS)}")
+    for name in ("directions", "episodes", "envs", "bins", "chunk"):
+        if getattr(args, name) < 1:
+            raise UsageError(f"--{name} must be a positive integer, got {getattr(args, name)}")
+    if not args.resolution > 0:
+        raise UsageError(f"--resolution must be positive, got {args.resolution}")
+    if not args.max_impulse >= args.resolution:
+        raise UsageError(f"--max-impulse ({args.max_impulse}) must be at least "
+                         f"--resolution ({args.resolution})")
+    if args.bins ** 8 > 50_000_000:
+        raise UsageError(f"--bins {args.bins} gives a Q-table too large for memory")
+    out = args.out
+    try:
+        os.makedirs(out, exist_ok=True)
+        probe = os.path.join(out, ".write-test")
+        with open(probe, "w"):
+            pass
+        os.unlink(probe)
+    except OSError as e:
+        raise UsageError(f"cannot write to --out {out!r}: {e.strerror or e}") from None
+
+
+def versions() -> dict[str, str]:
+    import importlib.metadata as md
+
+    out = {"python": platform.python_version()}
+    for pkg in ("jax", "jaxlib", "mujoco", "mujoco-mjx", "flax", "optax", "mjxbal"):
+        try:
+            out[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = parser()
+    args = p.parse_args(argv)
+    if args.out is None:
+        args.out = os.path.join("results", args.robot)
+    try:
+        validate(args)
+    except UsageError as e:
+        print(f"{p.prog}: error: {e}", file=sys.stderr)
+        return 2
+
+    from mjxbal.sweep import grid, output  # after validation: these import jax
+
+    settings = ars_sweep.SweepSettings(
+        directions=args.directions, resolution=args.resolution, max_impulse=args.max_impulse,
+        episodes=args.episodes, envs=args.envs, seed=args.seed, policy=args.policy,
+        bins=args.bins, chunk=args.chunk)
+    t0 = time.perf_counter()
+    log = lambda msg: print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr, flush=True)  # noqa: E731
+    result = ars_sweep.run(settings, log)
+    wall = time.perf_counter() - t0
+
+    ranges = {c: grid.largest_survived(result.survived[c], result.impulses)
+              for c in ars_sweep.CONTROLLERS}
+    above = {c: grid.survived_above_first_failure(result.survived[c])
+             for c in ars_sweep.CONTROLLERS}
+    rows = []
+    for i, deg in enumerate(result.directions_deg):
+        base, ars = float(ranges["baseline"][i]), float(ranges["ars"][i])
+        rows.append({"direction_deg": float(deg), "baseline_impulse": base,
+                     "ars_impulse": ars,
+                     "ratio": round(ars / base, 4) if base > 0 else None,
+                     "baseline_at_max": bool(base >= result.impulses[-1]),
+                     "ars_at_max": bool(ars >= result.impulses[-1])})
+    meta = {
+        "seed": args.seed, "policy": args.policy, "episodes": args.episodes,
+        "envs": args.envs if args.policy == "shared" else 1, "bins": args.bins,
+        "directions": args.directions, "resolution": args.resolution,
+        "max_impulse": args.max_impulse, "chunk": args.chunk,
+        "wall_time_s": round(wall, 2), "compile_s": round(result.compile_s, 2),
+        "run_s": round(result.run_s, 2), "env_steps": result.env_steps,
+        "physics_steps": result.physics_steps,
+        "env_steps_per_s": round(result.env_steps / result.run_s, 1),
+        "physics_steps_per_s": round(result.physics_steps / result.run_s, 1),
+        "train_episodes": result.train_episodes,
+        "nonfinite_episodes": result.nonfinite, "floor_contact_episodes": result.floor_contact,
+        "survived_above_first_failure": {c: above[c].tolist() for c in above},
+        "versions": versions(),
+    }
+    output.write_csv(os.path.join(args.out, "sweep.csv"), rows)
+    output.write_json(os.path.join(args.out, "sweep.json"),
+                      {"robot": args.robot, "rows": rows, "meta": meta})
+    output.write_polar(os.path.join(args.out, "polar.png"), args.robot,
+                       result.directions_deg,
+                       {c: ranges[c] for c in ars_sweep.CONTROLLERS}, ars_sweep.LABELS)
+
+    print(f"{'direction':>9}  {'baseline':>9}  {'ars':>9}  {'ratio':>6}   (N·s; paper: ratio 1.01-1.14)")
+    for r in rows:
+        ratio = f"{r['ratio']:.3f}" if r["ratio"] is not None else "-"
+        print(f"{r['direction_deg']:>8.0f}°  {r['baseline_impulse']:>9.1f}  "
+              f"{r['ars_impulse']:>9.1f}  {ratio:>6}")
+    print(f"wall {wall:.1f} s (compile {result.compile_s:.1f} s), {result.env_steps} env steps "
+          f"({result.physics_steps} physics steps), "
+          f"{meta['physics_steps_per_s']:.0f} physics steps/s; "
+          f"non-finite episodes {result.nonfinite}; wrote {args.out}/sweep.csv, sweep.json, polar.png")
+    return 0

@@ -1,0 +1,35 @@
+"""The push grid of a sweep and how its survival table turns into impulse ranges."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def directions(n: int) -> np.ndarray:
+    """`n` push directions evenly spaced over the circle, in degrees from +x (forward),
+    counter-clockwise (90 = toward the robot's left)."""
+    return np.arange(n) * (360.0 / n)
+
+
+def impulses(resolution: float, max_impulse: float) -> np.ndarray:
+    """Impulse magnitudes resolution, 2·resolution, ... up to max_impulse, in N·s."""
+    count = int(np.floor(max_impulse / resolution + 1e-9))
+    return resolution * np.arange(1, count + 1)
+
+
+def largest_survived(survived: np.ndarray, impulse_values: np.ndarray) -> np.ndarray:
+    """Per direction (rows), the largest impulse below the first failure (0 when the
+    smallest push already fails): the paper's protocol of raising the push 1 N·s at a
+    time until the robot falls. `survived` is (directions, impulses) of 0/1."""
+    ok = np.asarray(survived) > 0.5
+    first_fail = np.where(ok.all(1), ok.shape[1], np.argmin(ok, axis=1))
+    padded = np.concatenate([[0.0], np.asarray(impulse_values, float)])
+    return padded[first_fail]
+
+
+def survived_above_first_failure(survived: np.ndarray) -> np.ndarray:
+    """Per direction, how many impulses above the first failure were survived anyway
+    (a sign of a non-monotone response, reported rather than hidden)."""
+    ok = np.asarray(survived) > 0.5
+    first_fail = np.where(ok.all(1), ok.shape[1], np.argmin(ok, axis=1))
+    above = np.arange(ok.shape[1])[None, :] > first_fail[:, None]
+    return (ok & above).sum(1)
