@@ -1,0 +1,91 @@
+"""Tabular Q-learning against known answers: value iteration on a small MDP."""
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from mjxbal.agents import Discretiser, QLearningConfig, qlearning
+
+# A 5-state chain: action 1 moves right, action 0 moves left (walls at the ends).
+# Reaching state 4 pays +1 and ends the episode (terminal); every other step pays -0.1.
+N_S, N_A, GOAL = 5, 2, 4
+
+
+def chain_step(s, a):
+    s2 = jnp.clip(s + jnp.where(a == 1, 1, -1), 0, N_S - 1)
+    r = jnp.where(s2 == GOAL, 1.0, -0.1)
+    return s2, r, (s2 == GOAL).astype(jnp.float32)
+
+
+def value_iteration(gamma, iters=500):
+    q = np.zeros((N_S, N_A))
+    for _ in range(iters):
+        new = np.zeros_like(q)
+        for s in range(N_S):
+            for a in range(N_A):
+                s2, r, term = (np.asarray(x) for x in chain_step(jnp.int32(s), jnp.int32(a)))
+                new[s, a] = r + gamma * (1 - term) * q[s2].max()
+        q = new
+    q[GOAL] = 0.0  # never acted from
+    return q
+
+
+@pytest.mark.parametrize("batch", [1, 16])
+def test_q_learning_reaches_value_iteration_q_star(batch):
+    """Off-policy (uniformly random behaviour, epsilon = 1) from uniformly random start
+    states: Q-learning must converge to Q* of value iteration."""
+    cfg = QLearningConfig(alpha=0.1, gamma=0.9, epsilon=1.0)
+
+    @jax.jit
+    def learn(key):
+        def body(q, key):
+            k_s, k_a = jax.random.split(key)
+            s = jax.random.randint(k_s, (batch,), 0, GOAL)  # non-terminal starts
+            keys = jax.random.split(k_a, batch)
+            a = jax.vmap(qlearning.act, in_axes=(None, 0, 0, None))(q, s, keys, cfg.epsilon)
+            s2, r, term = jax.vmap(chain_step)(s, a)
+            return qlearning.update(q, s, a, r, s2, term, cfg), None
+
+        q, _ = jax.lax.scan(body, qlearning.init(N_S, N_A), jax.random.split(key, 20000 // batch))
+        return q
+
+    q = np.asarray(learn(jax.random.PRNGKey(0)))
+    np.testing.assert_allclose(q[:GOAL], value_iteration(0.9)[:GOAL], atol=0.02)
+    assert (q[:GOAL].argmax(1) == 1).all(), "greedy policy: always move right"
+
+
+def test_single_update_is_the_paper_formula():
+    q = jnp.arange(12.0).reshape(4, 3) / 10
+    cfg = QLearningConfig(alpha=0.1, gamma=0.9)
+    q2 = qlearning.update(q, jnp.int32(1), jnp.int32(2), jnp.float32(2.0), jnp.int32(3),
+                          jnp.float32(0.0), cfg)
+    want = np.asarray(q).copy()
+    want[1, 2] += 0.1 * (2.0 + 0.9 * want[3].max() - want[1, 2])
+    np.testing.assert_allclose(np.asarray(q2), want, rtol=1e-6)
+
+
+def test_batched_update_averages_transitions_that_share_a_cell():
+    q = jnp.zeros((2, 2))
+    cfg = QLearningConfig(alpha=0.5, gamma=0.0)
+    s = jnp.array([0, 0, 1]); a = jnp.array([1, 1, 0]); r = jnp.array([1.0, 3.0, -4.0])
+    q2 = np.asarray(qlearning.update(q, s, a, r, s, jnp.ones(3), cfg))
+    np.testing.assert_allclose(q2, [[0.0, 1.0], [-2.0, 0.0]])  # alpha * mean(1, 3); alpha * -4
+
+
+def test_greedy_ties_go_to_action_zero_and_epsilon_explores():
+    q = jnp.zeros((3, 4))
+    assert int(qlearning.greedy(q, jnp.int32(2))) == 0
+    keys = jax.random.split(jax.random.PRNGKey(1), 2000)
+    a = jax.vmap(qlearning.act, in_axes=(None, None, 0, None))(q.at[0, 3].set(1.0), jnp.int32(0), keys, 0.4)
+    frac_greedy = float((a == 3).mean())
+    assert abs(frac_greedy - (0.6 + 0.4 / 4)) < 0.04
+
+
+def test_discretiser_cells_and_index():
+    d = Discretiser.make([-1.0, 0.0], [1.0, 10.0], bins=3)
+    assert d.num_states == 9
+    obs = jnp.array([[-5.0, 0.0], [0.0, 5.0], [0.99, 9.99], [2.0, 11.0]])
+    np.testing.assert_array_equal(np.asarray(d.cell(obs)), [[0, 0], [1, 1], [2, 2], [2, 2]])
+    np.testing.assert_array_equal(np.asarray(d(obs)), [0, 4, 8, 8])
+    with pytest.raises(ValueError):
+        Discretiser.make([0.0], [0.0], bins=3)
