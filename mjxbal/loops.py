@@ -39,52 +39,96 @@ def _select(mask: jax.Array, a: Any, b: Any) -> Any:
     return jax.tree.map(pick, a, b)
 
 
-def train_q(env: Any, disc: Discretiser, config: QLearningConfig, key: jax.Array,
-            params_fn: ParamsFn, num_envs: int, num_steps: int,
-            q: jax.Array | None = None, chunk_size: int = DEFAULT_CHUNK
-            ) -> tuple[jax.Array, TrainStats]:
-    """Q-learning with `num_envs` envs acting in parallel on one shared Q-table for
-    `num_steps` control steps each. Each new episode draws its params from
-    `params_fn(key)`; an ended episode restarts from its reset state at once.
+@struct.dataclass
+class TrainCarry:
+    """Everything a training run carries from one segment to the next: the Q-table,
+    each env's state, push params, start state and running return, and the totals.
+    It is a pytree of arrays, so it can be checkpointed and resumed."""
 
-    Returns the Q-table and run totals. Jit it with `env`, `disc`, `params_fn`,
-    `num_envs`, `num_steps` and `chunk_size` static (see `make_train`).
-    """
+    q: jax.Array
+    state: Any
+    start: Any
+    params: Any
+    ret: jax.Array
+    stats: TrainStats
+
+
+def train_init(env: Any, disc: Discretiser, key: jax.Array, params_fn: ParamsFn,
+               num_envs: int, q: jax.Array | None = None, q_init: float = 0.0) -> TrainCarry:
+    """`num_envs` envs at their reset state with fresh push params, and a Q-table
+    (`q`, or a new one filled with `q_init`; see `qlearning.init`)."""
     if q is None:
-        q = qlearning.init(disc.num_states, env.num_actions)
-    k_init, k_params, k_loop = jax.random.split(key, 3)
+        q = qlearning.init(disc.num_states, env.num_actions, q_init)
+    k_init, k_params = jax.random.split(key)
     params = jax.vmap(params_fn)(jax.random.split(k_params, num_envs))
     start = jax.vmap(env.reset)(jax.random.split(k_init, num_envs), params)
-    step_all = chunked_vmap(env.step, chunk_size)
     zero = jnp.zeros((), jnp.float32)
-    stats = TrainStats(zero, zero, zero, zero)
+    return TrainCarry(q=q, state=start, start=start, params=params,
+                      ret=jnp.zeros(num_envs, jnp.float32),
+                      stats=TrainStats(zero, zero, zero, zero))
 
-    def body(carry, key):
-        q, state, params, ret, stats = carry
+
+def train_segment(env: Any, disc: Discretiser, config: QLearningConfig, carry: TrainCarry,
+                  key: jax.Array, params_fn: ParamsFn, num_steps: int,
+                  chunk_size: int = DEFAULT_CHUNK, mirror: bool = True) -> TrainCarry:
+    """`num_steps` control steps of Q-learning for every env of `carry`, all acting on
+    one shared Q-table. An ended episode restarts at once from its start state with
+    new params from `params_fn(key)`. With `mirror` and an env that has
+    `mirror(obs, action)` (a symmetry of the robot), every transition also updates the
+    table as its mirror image."""
+    num_envs = carry.ret.shape[0]
+    step_all = chunked_vmap(env.step, chunk_size)
+    use_mirror = mirror and hasattr(env, "mirror")
+
+    def body(c: TrainCarry, key):
         k_act, k_new = jax.random.split(key)
-        s = disc(state.obs)
+        s = disc(c.state.obs)
         a = jax.vmap(qlearning.act, in_axes=(None, 0, 0, None))(
-            q, s, jax.random.split(k_act, num_envs), config.epsilon)
-        nxt = step_all(state, a, params)
+            c.q, s, jax.random.split(k_act, num_envs), config.epsilon)
+        nxt = step_all(c.state, a, c.params)
         terminal = nxt.failed
-        q = qlearning.update(q, s, a, nxt.reward, disc(nxt.obs), terminal, config)
-        ret = ret + nxt.reward
+        s2 = disc(nxt.obs)
+        if use_mirror:
+            obs_m, a_m = jax.vmap(env.mirror)(c.state.obs, a)
+            next_m, _ = jax.vmap(env.mirror)(nxt.obs, a)
+            cat = lambda x, y: jnp.concatenate([x, y])  # noqa: E731
+            q = qlearning.update(c.q, cat(s, disc(obs_m)), cat(a, a_m),
+                                 cat(nxt.reward, nxt.reward), cat(s2, disc(next_m)),
+                                 cat(terminal, terminal), config)
+        else:
+            q = qlearning.update(c.q, s, a, nxt.reward, s2, terminal, config)
+        ret = c.ret + nxt.reward
         ended = nxt.done > 0
         endf = ended.astype(jnp.float32)
-        stats = TrainStats(
-            episodes=stats.episodes + endf.sum(),
-            failures=stats.failures + (endf * terminal).sum(),
-            env_steps=stats.env_steps + num_envs,
-            return_sum=stats.return_sum + (endf * ret).sum())
+        st = c.stats
+        stats = TrainStats(episodes=st.episodes + endf.sum(),
+                           failures=st.failures + (endf * terminal).sum(),
+                           env_steps=st.env_steps + num_envs,
+                           return_sum=st.return_sum + (endf * ret).sum())
         new_params = jax.vmap(params_fn)(jax.random.split(k_new, num_envs))
-        params = _select(ended, new_params, params)
-        state = _select(ended, start, nxt)
-        ret = jnp.where(ended, 0.0, ret)
-        return (q, state, params, ret, stats), None
+        return TrainCarry(q=q, state=_select(ended, c.start, nxt), start=c.start,
+                          params=_select(ended, new_params, c.params),
+                          ret=jnp.where(ended, 0.0, ret), stats=stats), None
 
-    carry = (q, start, params, jnp.zeros(num_envs), stats)
-    (q, _, _, _, stats), _ = jax.lax.scan(body, carry, jax.random.split(k_loop, num_steps))
-    return q, stats
+    carry, _ = jax.lax.scan(body, carry, jax.random.split(key, num_steps))
+    return carry
+
+
+def train_q(env: Any, disc: Discretiser, config: QLearningConfig, key: jax.Array,
+            params_fn: ParamsFn, num_envs: int, num_steps: int,
+            q: jax.Array | None = None, chunk_size: int = DEFAULT_CHUNK,
+            mirror: bool = True, q_init: float = 0.0) -> tuple[jax.Array, TrainStats]:
+    """Q-learning with `num_envs` envs acting in parallel on one shared Q-table for
+    `num_steps` control steps each (`train_init` then one `train_segment`).
+
+    Returns the Q-table and run totals. Jit it with `env`, `disc`, `params_fn`,
+    `num_envs`, `num_steps` and `chunk_size` static (close over them).
+    """
+    k_init, k_loop = jax.random.split(key)
+    carry = train_init(env, disc, k_init, params_fn, num_envs, q, q_init)
+    carry = train_segment(env, disc, config, carry, k_loop, params_fn, num_steps,
+                          chunk_size, mirror)
+    return carry.q, carry.stats
 
 
 @struct.dataclass

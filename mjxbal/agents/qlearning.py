@@ -19,11 +19,15 @@ class QLearningConfig:
     epsilon: float = 0.1
 
 
-def init(num_states: int, num_actions: int) -> jax.Array:
-    """A zero Q-table. With zeros, the greedy action is action 0 wherever nothing has
-    been learned (`argmax` returns the first maximum), so an env's action 0 should be
-    its "do nothing" action."""
-    return jnp.zeros((num_states, num_actions), jnp.float32)
+def init(num_states: int, num_actions: int, value: float = 0.0) -> jax.Array:
+    """A Q-table filled with `value`. With equal entries, the greedy action is action 0
+    wherever nothing has been learned (`argmax` returns the first maximum), so an env's
+    action 0 should be its "do nothing" action.
+
+    A pessimistic `value` (the worst return an episode can give) makes the greedy
+    policy leave action 0 only where another action has been tried and found better;
+    with 0 and negative rewards, untried actions look best instead."""
+    return jnp.full((num_states, num_actions), value, jnp.float32)
 
 
 def greedy(q: jax.Array, state: jax.Array) -> jax.Array:

@@ -16,7 +16,7 @@
 -->
 <mujoco model="ars_humanoid">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.005" iterations="4" ls_iterations="8" integrator="implicitfast">
+  <option timestep="0.005" iterations="2" ls_iterations="4" integrator="implicitfast">
     <flag eulerdamp="disable"/>
   </option>
   <size memory="1M"/>

@@ -17,6 +17,7 @@ import itertools
 
 import jax
 import jax.numpy as jnp
+import mujoco
 import numpy as np
 
 from mjxbal.envs import ars_balance, base
@@ -78,6 +79,10 @@ class ArsEnv:
         self.max_steps = int(round(config.episode_time / config.control_dt))
         self.actions = jnp.asarray(_arm_actions())
         self.num_actions = int(self.actions.shape[0])
+        acts = np.asarray(self.actions)
+        mirrored = acts * np.array([1.0, -1.0], np.float32)
+        self._mirror_action = jnp.asarray(
+            [int(np.flatnonzero((acts == m).all(1))[0]) for m in mirrored], jnp.int32)
         self.observation_size = len(FEATURE_NAMES)
         self.feature_low = jnp.asarray(config.feature_low, jnp.float32)
         self.feature_high = jnp.asarray(config.feature_high, jnp.float32)
@@ -106,6 +111,19 @@ class ArsEnv:
         self.ctrl_high = jnp.asarray(m.actuator_ctrlrange[:, 1], jnp.float32)
         self.qpos0 = jnp.asarray(m.qpos0, jnp.float32)
         self.leg_qpos_adr = np.concatenate([self.leg_q[j] for j in LEG_JOINTS])
+        # The standing start, computed once by native MuJoCo: resets then need no
+        # mjx.forward, which keeps it out of every compiled training program.
+        standing = mujoco.MjData(m)
+        mujoco.mj_forward(m, standing)
+        self.standing = base.mjx.put_data(m, standing)
+
+    # ---- symmetry ------------------------------------------------------------
+    def mirror(self, obs: jax.Array, action: jax.Array) -> tuple[jax.Array, jax.Array]:
+        """The same transition seen in a mirror (y -> -y): the robot is laterally
+        symmetric, so a learner may train on both. Leftward features flip sign and the
+        shoulder-roll direction of the action flips; pitch is unchanged."""
+        sign = jnp.asarray([1.0, -1.0] * 4, jnp.float32)
+        return obs * sign, self._mirror_action[action]
 
     # ---- sensing ---------------------------------------------------------------
     def _kinematics(self, data):
@@ -141,13 +159,14 @@ class ArsEnv:
 
     # ---- env API ---------------------------------------------------------------
     def reset(self, key: jax.Array, params: PushParams) -> State:
-        """Standing still, arms at the sides; optional joint noise from `key`."""
+        """Standing still, arms at the sides; with `config.init_noise`, leg joint angles
+        perturbed by Gaussian noise drawn from `key`."""
         del params
-        qpos = self.qpos0
-        noise = self.config.init_noise * jax.random.normal(key, (len(self.leg_qpos_adr),))
-        qpos = qpos.at[self.leg_qpos_adr].add(noise)
-        data = base.mjx.make_data(self.model).replace(qpos=qpos)
-        data = base.mjx.forward(self.model, data)
+        data = self.standing
+        if self.config.init_noise > 0:
+            noise = self.config.init_noise * jax.random.normal(key, (len(self.leg_qpos_adr),))
+            data = base.mjx.forward(self.model, data.replace(
+                qpos=data.qpos.at[self.leg_qpos_adr].add(noise)))
         zero = jnp.zeros((), jnp.float32)
         return State(data=data, obs=self.features(data), reward=zero, done=zero,
                      failed=zero, step=jnp.zeros((), jnp.int32),

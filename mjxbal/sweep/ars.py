@@ -12,6 +12,7 @@ Two training protocols:
 from __future__ import annotations
 
 import dataclasses
+import os
 import time
 from functools import partial
 from typing import Callable
@@ -37,12 +38,12 @@ class SweepSettings:
 
     directions: int = 12
     resolution: float = 1.0
-    max_impulse: float = 60.0
+    max_impulse: float = 50.0
     episodes: int = 4          # shared: episodes per env; per-push: episodes per cell
     envs: int = 256            # shared protocol: envs learning in parallel
     seed: int = 0
     policy: str = "shared"
-    bins: int = 3              # discretiser cells per feature
+    bins: int = 5              # discretiser cells per feature
     chunk: int = 256           # envs stepped per vmapped chunk
 
 
@@ -60,6 +61,20 @@ class SweepResult:
     train_episodes: int
 
 
+N_FEATURES = 8
+N_ACTIONS = 9
+MAX_TABLE_BYTES = 4 << 30
+
+
+def table_bytes(settings: SweepSettings) -> int:
+    """Memory of the Q-tables the settings ask for (one, or one per grid cell)."""
+    n_tables = 1
+    if settings.policy == "per-push":
+        n_tables = settings.directions * len(grid.impulses(settings.resolution,
+                                                           settings.max_impulse))
+    return n_tables * settings.bins ** N_FEATURES * N_ACTIONS * 4
+
+
 def discretiser(env, bins: int) -> Discretiser:
     scale = np.asarray(env.config.state_scale, np.float32)
     return Discretiser.make(-scale, scale, bins)
@@ -71,9 +86,43 @@ def _timed_compile(fn, *args):
     return compiled, time.perf_counter() - t0
 
 
-def run(settings: SweepSettings, log: Callable[[str], None] = print) -> SweepResult:
-    """Train and evaluate both controllers on the whole grid; all episodes of a phase
-    run in one jitted, vmapped program."""
+class Progress:
+    """Per-piece progress lines with env steps/s and an ETA, timing kept outside jit."""
+
+    def __init__(self, log: Callable[[str], None], what: str, total: int, steps_each: int):
+        self.log, self.what, self.total, self.steps_each = log, what, total, steps_each
+        self.done = 0
+        self.seconds = 0.0
+
+    def tick(self, seconds: float, index: int) -> None:
+        self.done += 1
+        self.seconds += seconds
+        rate = self.done * self.steps_each / max(self.seconds, 1e-9)
+        eta = (self.total - index - 1) * self.seconds / self.done
+        self.log(f"{self.what} {index + 1}/{self.total}: {rate:,.0f} env steps/s, ETA {eta:.0f} s")
+
+
+def _blocks(n: int, chunk: int) -> list[tuple[int, int]]:
+    """Split n rows into equal blocks of at most `chunk` (the last may be shorter)."""
+    n_blocks = -(-n // chunk)
+    size = -(-n // n_blocks)
+    return [(i, min(i + size, n)) for i in range(0, n, size)]
+
+
+def _pad_rows(tree, size: int):
+    n = jax.tree.leaves(tree)[0].shape[0]
+    if n == size:
+        return tree
+    return jax.tree.map(lambda x: jnp.concatenate([x, jnp.repeat(x[-1:], size - n, 0)]), tree)
+
+
+def run(settings: SweepSettings, out_dir: str, resume: bool = False,
+        log: Callable[[str], None] = print) -> SweepResult:
+    """Train and evaluate both controllers on the whole grid. Every piece of work is a
+    jitted, vmapped program over many envs or pushes; finished pieces are checkpointed
+    under `out_dir/.checkpoint` so that `resume` skips them."""
+    from mjxbal.sweep.checkpoint import SweepCheckpoint
+
     s = settings
     env = envs.make("ars")
     disc = discretiser(env, s.bins)
@@ -85,8 +134,21 @@ def run(settings: SweepSettings, log: Callable[[str], None] = print) -> SweepRes
     cells = jax.vmap(PushParams.make)(jnp.asarray(d_rad), jnp.asarray(j_all))
     n_cells = len(d_rad)
     k_train, k_eval = jax.random.split(jax.random.PRNGKey(s.seed))
-    steps_per_env = s.episodes * env.max_steps
+    cell_keys = jax.random.split(k_eval, n_cells)
+    train_keys = jax.random.split(k_train, n_cells)
+    # Pessimistic start: an untried arm action is taken to be as bad as an immediate
+    # fall, so the learned policy leaves "arms held" only where trying did better.
+    q_init = env.config.reward_fail
+    ckpt = SweepCheckpoint(os.path.join(out_dir, ".checkpoint"),
+                           dataclasses.asdict(s) | {"robot": "ars"}, resume)
     compile_s = run_s = 0.0
+    train_env_steps = 0
+    train_episodes = 0
+    blocks = _blocks(n_cells, s.chunk)
+    block_size = blocks[0][1] - blocks[0][0]
+
+    def one_episode(q, use_q, push, key):
+        return loops.episode(env, disc, q, use_q, push, key)
 
     if s.policy == "shared":
         def random_push(key):
@@ -94,53 +156,99 @@ def run(settings: SweepSettings, log: Callable[[str], None] = print) -> SweepRes
             return PushParams.make(jax.random.uniform(k_dir, maxval=2 * jnp.pi),
                                    jax.random.uniform(k_imp, maxval=s.max_impulse))
 
-        train = partial(loops.train_q, env, disc, qcfg, params_fn=random_push,
-                        num_envs=s.envs, num_steps=steps_per_env, chunk_size=s.chunk)
-        log(f"compiling shared Q-learning ({s.envs} envs x {steps_per_env} steps) ...")
-        train_c, c = _timed_compile(train, k_train)
+        k_init, k_loop = jax.random.split(k_train)
+        init = partial(loops.train_init, env, disc, params_fn=random_push, num_envs=s.envs,
+                       q_init=q_init)
+        segment = partial(loops.train_segment, env, disc, qcfg, params_fn=random_push,
+                          num_steps=env.max_steps, chunk_size=s.chunk)
+        log(f"compiling shared Q-learning ({s.envs} envs, {s.episodes} segments of "
+            f"{env.max_steps} steps) ...")
+        carry = jax.jit(init)(k_init)
+        segment_c, c = _timed_compile(segment, carry, k_loop)
         compile_s += c
-        t0 = time.perf_counter()
-        q, stats = jax.block_until_ready(train_c(k_train))
-        run_s += time.perf_counter() - t0
-        evaluate = partial(loops.evaluate, env, disc, chunk_size=s.chunk)
-        q_rows = q
-        train_env_steps = s.envs * steps_per_env
-    elif s.policy == "per-push":
-        def train_cell(cell, key):
-            return loops.train_q(env, disc, qcfg, key, lambda _: cell, 1, steps_per_env,
-                                 chunk_size=1)
+        first = ckpt.get("train_segments", 0)
+        if first:
+            carry = ckpt.restore("train", carry)
+            log(f"resumed training after segment {first}/{s.episodes}")
+        progress = Progress(log, "train segment", s.episodes, s.envs * env.max_steps)
+        for i in range(first, s.episodes):
+            t0 = time.perf_counter()
+            carry = jax.block_until_ready(segment_c(carry, jax.random.fold_in(k_loop, i)))
+            dt = time.perf_counter() - t0
+            run_s += dt
+            progress.tick(dt, i)
+            ckpt.save("train", carry, train_segments=i + 1)
+        q = carry.q
+        train_env_steps = s.envs * s.episodes * env.max_steps
+        train_episodes = int(carry.stats.episodes)
+        log(f"trained: {train_episodes} episodes, {int(carry.stats.failures)} ended in a fall")
 
-        train = lambda keys: chunked_vmap(train_cell, s.chunk)(cells, keys)  # noqa: E731
-        keys = jax.random.split(k_train, n_cells)
-        log(f"compiling per-push Q-learning ({n_cells} tables x {steps_per_env} steps) ...")
-        train_c, c = _timed_compile(train, keys)
-        compile_s += c
-        t0 = time.perf_counter()
-        q_rows, stats = jax.block_until_ready(train_c(keys))
-        run_s += time.perf_counter() - t0
-        stats = jax.tree.map(lambda x: x.sum(), stats)
-        evaluate = partial(loops.evaluate, env, disc, q_per_row=True, chunk_size=s.chunk)
-        train_env_steps = n_cells * steps_per_env
+        def evaluate_block(q, push, keys, _train_keys):
+            # both controllers in one vmapped batch: one copy of the episode program
+            both = lambda x: jnp.concatenate([x, x])  # noqa: E731
+            use_q = jnp.repeat(jnp.array([False, True]), push.impulse.shape[0])
+            out = chunked_vmap(lambda p, k, u: one_episode(q, u, p, k), s.chunk)(
+                jax.tree.map(both, push), both(keys), use_q)
+            n = push.impulse.shape[0]
+            return (jax.tree.map(lambda x: x[:n], out), jax.tree.map(lambda x: x[n:], out))
+        block_args = lambda lo, hi: (q,)  # noqa: E731
+    elif s.policy == "per-push":
+        def evaluate_block(_q, push, keys, tkeys):
+            def cell(p, k, tk):
+                table, stats = loops.train_q(env, disc, qcfg, tk, lambda _: p, 1,
+                                             s.episodes * env.max_steps, chunk_size=1,
+                                             q_init=q_init)
+                both = jax.vmap(lambda u: one_episode(table, u, p, k))(jnp.array([False, True]))
+                return (jax.tree.map(lambda x: x[0], both), jax.tree.map(lambda x: x[1], both),
+                        stats.episodes)
+            base, ars, episodes = chunked_vmap(cell, s.chunk)(push, keys, tkeys)
+            return base, ars, episodes
+        block_args = lambda lo, hi: (jnp.zeros(()),)  # noqa: E731
+        train_env_steps = n_cells * s.episodes * env.max_steps
     else:
         raise ValueError(f"unknown policy {s.policy!r}; known: {', '.join(POLICIES)}")
-    log(f"trained: {int(stats.episodes)} episodes, {int(stats.failures)} ended in a fall, "
-        f"{run_s:.1f} s")
 
-    log(f"compiling evaluation ({n_cells} pushes per controller) ...")
-    eval_c, c = _timed_compile(evaluate, q_rows, jnp.bool_(False), cells, k_eval)
+    what = "evaluation" if s.policy == "shared" else "per-push training + evaluation"
+    log(f"compiling {what} ({len(blocks)} blocks of {block_size} pushes) ...")
+    pad = lambda lo, hi: (_pad_rows(jax.tree.map(lambda x: x[lo:hi], cells), block_size),  # noqa: E731
+                          _pad_rows(cell_keys[lo:hi], block_size),
+                          _pad_rows(train_keys[lo:hi], block_size))
+    eval_c, c = _timed_compile(evaluate_block, *block_args(0, block_size), *pad(*blocks[0]))
     compile_s += c
-    survived, nonfinite, contact = {}, {}, {}
-    for name, use_q in (("baseline", False), ("ars", True)):
+    steps_each = block_size * env.max_steps * (2 + (s.episodes if s.policy == "per-push" else 0))
+    progress = Progress(log, "push block", len(blocks), steps_each)
+    outcomes = []
+    for b, (lo, hi) in enumerate(blocks):
+        if ckpt.get(f"block_{b}"):
+            like = jax.eval_shape(eval_c, *block_args(lo, hi), *pad(lo, hi))
+            outcomes.append(ckpt.restore(f"block_{b}", like))
+            continue
         t0 = time.perf_counter()
-        out = jax.block_until_ready(eval_c(q_rows, jnp.bool_(use_q), cells, k_eval))
-        run_s += time.perf_counter() - t0
-        survived[name] = np.asarray(out.survived).reshape(len(dirs), len(imps))
-        nonfinite[name] = int(np.asarray(out.nonfinite).sum())
-        contact[name] = int(np.asarray(out.floor_contact).sum())
+        out = jax.block_until_ready(eval_c(*block_args(lo, hi), *pad(lo, hi)))
+        dt = time.perf_counter() - t0
+        run_s += dt
+        progress.tick(dt, b)
+        ckpt.save(f"block_{b}", out, **{f"block_{b}": True})
+        outcomes.append(out)
+
+    def gather(k):
+        parts = [jax.tree.map(lambda x: np.asarray(x)[: hi - lo], o[k])
+                 for o, (lo, hi) in zip(outcomes, blocks)]
+        return jax.tree.map(lambda *xs: np.concatenate(xs), *parts)
+
+    survived, nonfinite, contact = {}, {}, {}
+    for k, name in enumerate(CONTROLLERS):
+        out = gather(k)
+        survived[name] = out.survived.reshape(len(dirs), len(imps))
+        nonfinite[name] = int(out.nonfinite.sum())
+        contact[name] = int(out.floor_contact.sum())
         log(f"evaluated {name}: {int(survived[name].sum())}/{n_cells} pushes survived")
+    if s.policy == "per-push":
+        train_episodes = int(gather(2).sum())
+    ckpt.remove()
 
     env_steps = train_env_steps + 2 * n_cells * env.max_steps
     return SweepResult(directions_deg=dirs, impulses=imps, survived=survived,
                        nonfinite=nonfinite, floor_contact=contact, env_steps=int(env_steps),
                        physics_steps=int(env_steps * env.n_substeps), compile_s=compile_s,
-                       run_s=run_s, train_episodes=int(stats.episodes))
+                       run_s=run_s, train_episodes=train_episodes)

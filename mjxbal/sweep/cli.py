@@ -17,9 +17,16 @@ class UsageError(Exception):
     """Bad input: reported as one line, exit code 2."""
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """argparse that reports bad input as a single line (no usage dump), exit code 2."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
 def parser() -> argparse.ArgumentParser:
     d = ars_sweep.SweepSettings()
-    p = argparse.ArgumentParser(
+    p = OneLineParser(
         prog="python -m mjxbal.sweep",
         description="Largest push impulse survived per direction, baseline vs learned.")
     p.add_argument("--robot", default="ars", help=f"one of: {', '.join(ROBOTS)}")
@@ -30,13 +37,17 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--episodes", type=int, default=d.episodes,
                    help="training episodes per env (shared) or per push cell (per-push)")
     p.add_argument("--envs", type=int, default=d.envs, help="parallel envs of the shared protocol")
-    p.add_argument("--bins", type=int, default=d.bins, help="discretiser cells per feature")
+    p.add_argument("--bins", type=int, default=None,
+                   help="discretiser cells per feature (default 5 for shared, 3 for per-push, "
+                        "whose one table per cell must fit in memory)")
     p.add_argument("--chunk", type=int, default=d.chunk, help="envs per vmapped chunk")
     p.add_argument("--seed", type=int, default=d.seed)
     p.add_argument("--policy", default=d.policy, choices=ars_sweep.POLICIES,
                    help="shared: one Q-table over random pushes (default); "
                         "per-push: the paper's one table per push setting")
     p.add_argument("--out", default=None, help="output folder (default results/<robot>/)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue an interrupted sweep from the checkpoint in --out")
     return p
 
 
@@ -51,8 +62,11 @@ def validate(args: argparse.Namespace) -> None:
     if not args.max_impulse >= args.resolution:
         raise UsageError(f"--max-impulse ({args.max_impulse}) must be at least "
                          f"--resolution ({args.resolution})")
-    if args.bins ** 8 > 50_000_000:
-        raise UsageError(f"--bins {args.bins} gives a Q-table too large for memory")
+    need = ars_sweep.table_bytes(settings_from(args))
+    if need > ars_sweep.MAX_TABLE_BYTES:
+        raise UsageError(f"--bins {args.bins} with --policy {args.policy} needs "
+                         f"{need / 2**30:.1f} GiB of Q-tables (limit "
+                         f"{ars_sweep.MAX_TABLE_BYTES / 2**30:.0f}); use fewer bins or a coarser grid")
     out = args.out
     try:
         os.makedirs(out, exist_ok=True)
@@ -62,6 +76,13 @@ def validate(args: argparse.Namespace) -> None:
         os.unlink(probe)
     except OSError as e:
         raise UsageError(f"cannot write to --out {out!r}: {e.strerror or e}") from None
+
+
+def settings_from(args: argparse.Namespace) -> ars_sweep.SweepSettings:
+    return ars_sweep.SweepSettings(
+        directions=args.directions, resolution=args.resolution, max_impulse=args.max_impulse,
+        episodes=args.episodes, envs=args.envs, seed=args.seed, policy=args.policy,
+        bins=args.bins, chunk=args.chunk)
 
 
 def versions() -> dict[str, str]:
@@ -81,6 +102,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.out is None:
         args.out = os.path.join("results", args.robot)
+    if args.bins is None:
+        args.bins = 5 if args.policy == "shared" else 3
     try:
         validate(args)
     except UsageError as e:
@@ -89,13 +112,16 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     from mjxbal.sweep import grid, output  # after validation: these import jax
 
-    settings = ars_sweep.SweepSettings(
-        directions=args.directions, resolution=args.resolution, max_impulse=args.max_impulse,
-        episodes=args.episodes, envs=args.envs, seed=args.seed, policy=args.policy,
-        bins=args.bins, chunk=args.chunk)
+    settings = settings_from(args)
     t0 = time.perf_counter()
     log = lambda msg: print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr, flush=True)  # noqa: E731
-    result = ars_sweep.run(settings, log)
+    from mjxbal.sweep.checkpoint import SettingsMismatch
+
+    try:
+        result = ars_sweep.run(settings, args.out, args.resume, log)
+    except SettingsMismatch as e:
+        print(f"{p.prog}: error: {e}", file=sys.stderr)
+        return 2
     wall = time.perf_counter() - t0
 
     ranges = {c: grid.largest_survived(result.survived[c], result.impulses)

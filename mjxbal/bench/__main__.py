@@ -1,0 +1,5 @@
+import sys
+
+from mjxbal.bench.cli import main
+
+sys.exit(main())

@@ -1,0 +1,144 @@
+"""`python -m mjxbal.bench [--robot ars] [--sizes 64,256,...] [--json PATH] [--plot PATH]`
+
+For each batch size: physics steps per second of mjxbal's jitted Q-learning training
+loop (env step with its leg controller, push, features, rewards, the agent's act and
+update), of native MuJoCo on the same MJCF, their ratio, the loop's first-call compile
+time, and the process's peak memory so far. Timings live here, never in tests.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from functools import partial
+from typing import Sequence
+
+from mjxbal.envs import ROBOTS
+
+
+def peak_rss_mib() -> float:
+    """Peak resident memory of this process so far (VmHWM), MiB."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    import resource
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def control_steps_for(batch: int) -> int:
+    """Enough control steps that each timed run does ~40k env steps of work."""
+    return max(5, min(50, 40_000 // batch))
+
+
+def bench_size(robot: str, batch: int, chunk: int) -> dict:
+    import jax
+    import jax.numpy as jnp
+
+    from mjxbal import envs, loops
+    from mjxbal.bench import native
+    from mjxbal.envs.base import PushParams
+    from mjxbal.sweep.ars import discretiser
+
+    env = envs.make(robot)
+    disc = discretiser(env, 5)
+    n_control = control_steps_for(batch)
+
+    def random_push(key):
+        k1, k2 = jax.random.split(key)
+        return PushParams.make(jax.random.uniform(k1, maxval=2 * jnp.pi),
+                               jax.random.uniform(k2, maxval=40.0))
+
+    train = partial(loops.train_q, env, disc, loops.QLearningConfig(), params_fn=random_push,
+                    num_envs=batch, num_steps=n_control, chunk_size=chunk,
+                    q_init=env.config.reward_fail)
+    key = jax.random.PRNGKey(0)
+    t0 = time.perf_counter()
+    compiled = jax.jit(train).lower(key).compile()
+    compile_s = time.perf_counter() - t0
+    jax.block_until_ready(compiled(key))  # warm the buffers
+    t0 = time.perf_counter()
+    jax.block_until_ready(compiled(jax.random.PRNGKey(1)))
+    mjx_s = time.perf_counter() - t0
+    physics = batch * n_control * env.n_substeps
+    native_rate, _ = native.steps_per_second(env.mj_model, batch, n_control, env.n_substeps)
+    mjx_rate = physics / mjx_s
+    return {"batch": batch, "control_steps": n_control, "chunk": min(chunk, batch),
+            "mjx_physics_steps_per_s": round(mjx_rate, 1),
+            "mjx_env_steps_per_s": round(mjx_rate / env.n_substeps, 1),
+            "native_physics_steps_per_s": round(native_rate, 1),
+            "ratio_mjx_over_native": round(mjx_rate / native_rate, 4),
+            "compile_s": round(compile_s, 2), "peak_rss_mib": round(peak_rss_mib(), 1),
+            "native_threads": os.cpu_count()}
+
+
+def plot(path: str, robot: str, rows: list[dict]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from mjxbal.sweep.output import atomic_write
+    import io
+
+    b = [r["batch"] for r in rows]
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.loglog(b, [r["mjx_physics_steps_per_s"] for r in rows], "o-", label="MJX (mjxbal train loop)")
+    ax.loglog(b, [r["native_physics_steps_per_s"] for r in rows], "s-", label="native MuJoCo (batch.Batch)")
+    ax.set_xlabel("batch size (worlds)")
+    ax.set_ylabel("physics steps / s")
+    ax.set_title(f"{robot}: stepping speed on this CPU")
+    ax.legend()
+    ax.grid(True, which="both", alpha=0.3)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    atomic_write(path, buf.getvalue())
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m mjxbal.bench", description=__doc__.split("\n\n")[1])
+    p.add_argument("--robot", default="ars", help=f"one of: {', '.join(ROBOTS)}")
+    p.add_argument("--sizes", default="64,256,1024,4096,8192", help="comma-separated batch sizes")
+    p.add_argument("--chunk", type=int, default=1024, help="envs per vmapped chunk")
+    p.add_argument("--json", default=None, help="write the figures to this JSON file")
+    p.add_argument("--plot", default=None, help="draw steps/s against batch size to this PNG")
+    args = p.parse_args(argv)
+    try:
+        sizes = [int(x) for x in args.sizes.split(",") if x.strip()]
+    except ValueError:
+        sizes = []
+    if args.robot not in ROBOTS:
+        print(f"{p.prog}: error: unknown robot {args.robot!r}; known: {', '.join(ROBOTS)}", file=sys.stderr)
+        return 2
+    if not sizes or min(sizes) < 1 or args.chunk < 1:
+        print(f"{p.prog}: error: --sizes must be positive integers and --chunk positive", file=sys.stderr)
+        return 2
+    for path in (args.json, args.plot):
+        if path and not os.access(os.path.dirname(os.path.abspath(path)), os.W_OK):
+            print(f"{p.prog}: error: cannot write {path!r}", file=sys.stderr)
+            return 2
+
+    print(f"{'batch':>6} {'MJX steps/s':>12} {'native steps/s':>15} {'MJX/native':>10} "
+          f"{'compile s':>9} {'peak MiB':>9}   (physics steps; robot {args.robot})", flush=True)
+    rows = []
+    for batch in sizes:
+        r = bench_size(args.robot, batch, args.chunk)
+        rows.append(r)
+        print(f"{r['batch']:>6} {r['mjx_physics_steps_per_s']:>12.0f} "
+              f"{r['native_physics_steps_per_s']:>15.0f} {r['ratio_mjx_over_native']:>10.3f} "
+              f"{r['compile_s']:>9.1f} {r['peak_rss_mib']:>9.0f}", flush=True)
+    best = max(rows, key=lambda r: r["ratio_mjx_over_native"])
+    print(f"best ratio {best['ratio_mjx_over_native']:.3f} at batch {best['batch']}")
+    if args.json:
+        from mjxbal.sweep.cli import versions
+        from mjxbal.sweep.output import write_json
+        write_json(args.json, {"robot": args.robot, "rows": rows, "versions": versions()})
+    if args.plot:
+        plot(args.plot, args.robot, rows)
+    return 0

@@ -1,0 +1,35 @@
+"""Native MuJoCo stepping of many worlds with `mujoco.batch.Batch`, the speed baseline.
+
+The worlds run the same MJCF, timestep and substeps as the MJX env, standing under a
+joint-space PD hold computed in numpy once per control step (so that contacts and
+constraint counts match a standing robot), with the push pulse off.
+"""
+from __future__ import annotations
+
+import os
+import time
+
+import mujoco
+import numpy as np
+from mujoco import batch as mjbatch
+
+
+def steps_per_second(model: mujoco.MjModel, nsim: int, n_control: int, n_substeps: int,
+                     nthread: int = 0) -> tuple[float, float]:
+    """Physics steps per second over `nsim` worlds for `n_control` control periods of
+    `n_substeps` physics steps each; returns (steps/s, seconds)."""
+    nthread = nthread or (os.cpu_count() or 1)
+    b = mjbatch.Batch(model, nsim, nthread=nthread, persistent=True)
+    b.reset()
+    qpos, qvel, ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
+    jnt = model.actuator_trnid[:, 0]
+    qadr, vadr = model.jnt_qposadr[jnt], model.jnt_dofadr[jnt]
+    q0 = model.qpos0[qadr]
+    lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
+    kp, kd = 400.0, 40.0
+    t0 = time.perf_counter()
+    for _ in range(n_control):
+        ctrl[:] = np.clip(-kp * (qpos[:, qadr] - q0) - kd * qvel[:, vadr], lo, hi)
+        b.step(nstep=n_substeps)
+    seconds = time.perf_counter() - t0
+    return nsim * n_control * n_substeps / seconds, seconds

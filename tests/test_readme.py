@@ -1,0 +1,30 @@
+"""The README's library example runs as written, and the same seed gives the same
+Q-table bit for bit."""
+import pathlib
+import re
+
+import numpy as np
+import pytest
+
+README = pathlib.Path(__file__).resolve().parents[1] / "README.md"
+
+
+def readme_example() -> str:
+    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+    assert blocks, "README has a python example"
+    return blocks[0]
+
+
+@pytest.mark.timeout(400)
+def test_readme_example_runs_and_is_reproducible(capsys):
+    namespace: dict = {}
+    exec(compile(readme_example(), str(README), "exec"), namespace)
+    out = capsys.readouterr().out
+    assert "arms held:" in out and "with ARS:" in out
+    jax = namespace["jax"]
+    q_again, stats_again = namespace["train"](jax.random.PRNGKey(0))
+    np.testing.assert_array_equal(np.asarray(q_again), np.asarray(namespace["q"]))
+    assert float(stats_again.env_steps) == 8 * 50
+    assert float(np.abs(np.asarray(q_again)).sum()) > 0, "the table learned something"
+    held = np.asarray(namespace["evaluate"](q_again, False).survived)
+    assert held[0] == 1.0, "a 10 N·s forward push is survived with the arms held"

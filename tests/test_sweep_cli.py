@@ -1,0 +1,77 @@
+"""The sweep's command line: bad input gets one line and exit code 2; a tiny sweep
+runs end to end and writes its three files."""
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from mjxbal.sweep import grid
+
+
+def run_sweep(*args, timeout=60):
+    return subprocess.run([sys.executable, "-m", "mjxbal.sweep", *args],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.mark.parametrize("args", [
+    ["--robot", "nosuchbot"],
+    ["--resolution", "0"],
+    ["--resolution", "-1"],
+    ["--directions", "0"],
+    ["--episodes", "0"],
+    ["--max-impulse", "0.5", "--resolution", "1"],
+    ["--out", "/proc/mjxbal-cannot-write-here"],
+    ["--directions", "many"],
+])
+def test_bad_input_is_one_line_and_exit_2(args, tmp_path):
+    if "--out" not in args:
+        args = args + ["--out", str(tmp_path)]
+    r = run_sweep(*args)
+    assert r.returncode == 2, r.stderr
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
+    assert "error:" in lines[0]
+
+
+def test_unwritable_out_below_a_file(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    r = run_sweep("--out", str(blocker / "sub"))
+    assert r.returncode == 2 and "cannot write" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_largest_survived_stops_at_the_first_failure():
+    survived = np.array([[1, 1, 0, 1], [0, 1, 1, 1], [1, 1, 1, 1]])
+    imps = np.array([1.0, 2.0, 3.0, 4.0])
+    np.testing.assert_array_equal(grid.largest_survived(survived, imps), [2.0, 0.0, 4.0])
+    np.testing.assert_array_equal(grid.survived_above_first_failure(survived), [1, 3, 0])
+    np.testing.assert_allclose(grid.impulses(0.5, 2.0), [0.5, 1.0, 1.5, 2.0])
+    np.testing.assert_allclose(grid.directions(4), [0.0, 90.0, 180.0, 270.0])
+
+
+@pytest.mark.timeout(420)
+def test_tiny_sweep_end_to_end(tmp_path):
+    out = tmp_path / "ars"
+    r = run_sweep("--robot", "ars", "--directions", "2", "--resolution", "8",
+                  "--max-impulse", "40", "--episodes", "1", "--envs", "8", "--seed", "3",
+                  "--out", str(out), timeout=400)
+    assert r.returncode == 0, r.stderr[-2000:]
+    for name in ("sweep.csv", "sweep.json", "polar.png"):
+        assert (out / name).stat().st_size > 0
+    payload = json.loads((out / "sweep.json").read_text())
+    assert payload["robot"] == "ars" and len(payload["rows"]) == 2
+    row = payload["rows"][0]
+    assert row["direction_deg"] == 0.0
+    assert {"baseline_impulse", "ars_impulse"} <= set(row)
+    # a 70 kg adult on flat feet: some push is survived, and not an absurd one
+    assert 8.0 <= row["baseline_impulse"] <= 40.0
+    meta = payload["meta"]
+    assert meta["seed"] == 3 and meta["env_steps"] > 0 and meta["physics_steps_per_s"] > 0
+    assert meta["nonfinite_episodes"] == {"baseline": 0, "ars": 0}
+    header = (out / "sweep.csv").read_text().splitlines()[0].split(",")
+    assert header[:3] == ["direction_deg", "baseline_impulse", "ars_impulse"]
+    assert "ars" in r.stdout and "ratio" in r.stdout
+    assert not [f for f in os.listdir(out) if f.startswith(".tmp-")], "no temp files left"
