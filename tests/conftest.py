@@ -1,11 +1,15 @@
 """Shared fixtures: one `ars` env per test session, so its MJX functions compile once."""
 import os
 import sys
+import tempfile
 
 import pytest
 
-# Tests see the same two CPU cores as users; keep XLA from over-subscribing them.
-os.environ.setdefault("XLA_FLAGS", "--xla_cpu_multi_thread_eigen=true")
+# One persistent XLA compilation cache for this test session, shared with the sweep
+# subprocesses, so that a program compiled once is not compiled again.
+_CACHE = os.path.join(tempfile.gettempdir(), f"mjxbal-test-jax-cache-{os.getuid()}")
+os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", _CACHE)
+os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")
 
 
 @pytest.fixture(scope="session")

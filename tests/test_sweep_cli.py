@@ -52,12 +52,14 @@ def test_largest_survived_stops_at_the_first_failure():
     np.testing.assert_allclose(grid.directions(4), [0.0, 90.0, 180.0, 270.0])
 
 
+TINY = ["--robot", "ars", "--directions", "2", "--resolution", "8", "--max-impulse", "40",
+        "--episodes", "3", "--envs", "8", "--seed", "3", "--chunk", "8"]
+
+
 @pytest.mark.timeout(420)
 def test_tiny_sweep_end_to_end(tmp_path):
     out = tmp_path / "ars"
-    r = run_sweep("--robot", "ars", "--directions", "2", "--resolution", "8",
-                  "--max-impulse", "40", "--episodes", "1", "--envs", "8", "--seed", "3",
-                  "--out", str(out), timeout=400)
+    r = run_sweep(*TINY, "--out", str(out), timeout=400)
     assert r.returncode == 0, r.stderr[-2000:]
     for name in ("sweep.csv", "sweep.json", "polar.png"):
         assert (out / name).stat().st_size > 0
@@ -69,9 +71,43 @@ def test_tiny_sweep_end_to_end(tmp_path):
     # a 70 kg adult on flat feet: some push is survived, and not an absurd one
     assert 8.0 <= row["baseline_impulse"] <= 40.0
     meta = payload["meta"]
-    assert meta["seed"] == 3 and meta["env_steps"] > 0 and meta["physics_steps_per_s"] > 0
+    assert meta["seed"] == 3 and meta["env_steps"] > 0 and meta["train_episodes"] > 0 and meta["physics_steps_per_s"] > 0
     assert meta["nonfinite_episodes"] == {"baseline": 0, "ars": 0}
     header = (out / "sweep.csv").read_text().splitlines()[0].split(",")
     assert header[:3] == ["direction_deg", "baseline_impulse", "ars_impulse"]
     assert "ars" in r.stdout and "ratio" in r.stdout
     assert not [f for f in os.listdir(out) if f.startswith(".tmp-")], "no temp files left"
+
+
+@pytest.mark.timeout(600)
+def test_killed_sweep_resumes_to_the_same_table(tmp_path):
+    """Kill a sweep after its second training segment, resume it, and get the table of
+    an uninterrupted run with the same seed, bit for bit, without redoing training."""
+    full, cut = tmp_path / "full", tmp_path / "cut"
+    r = run_sweep(*TINY, "--out", str(full), timeout=400)
+    assert r.returncode == 0, r.stderr[-2000:]
+
+    proc = subprocess.Popen([sys.executable, "-m", "mjxbal.sweep", *TINY, "--out", str(cut)],
+                            stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+    try:
+        for line in proc.stderr:
+            if "train segment 2/3" in line:
+                proc.kill()
+                break
+    finally:
+        proc.kill()
+        proc.wait(timeout=60)
+    progress = json.loads((cut / ".checkpoint" / "progress.json").read_text())
+    assert progress["done"]["train_segments"] == 2
+    assert not (cut / "sweep.json").exists()
+
+    r = run_sweep(*TINY[:-2], "--chunk", "4", "--out", str(cut), "--resume", timeout=120)
+    assert r.returncode == 2 and "other settings" in r.stderr, r.stderr[-2000:]
+
+    r = run_sweep(*TINY, "--out", str(cut), "--resume", timeout=400)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "resumed training after segment 2/3" in r.stderr
+    assert "train segment 1/3" not in r.stderr and "train segment 3/3" in r.stderr
+    rows = lambda p: json.loads((p / "sweep.json").read_text())["rows"]  # noqa: E731
+    assert rows(cut) == rows(full)
+    assert (full / "sweep.csv").read_text() == (cut / "sweep.csv").read_text()

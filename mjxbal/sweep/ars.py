@@ -144,7 +144,8 @@ def run(settings: SweepSettings, out_dir: str, resume: bool = False,
     compile_s = run_s = 0.0
     train_env_steps = 0
     train_episodes = 0
-    blocks = _blocks(n_cells, s.chunk)
+    # shared: both controllers of a block run as one batch of 2 x block rows
+    blocks = _blocks(n_cells, max(1, s.chunk // 2) if s.policy == "shared" else s.chunk)
     block_size = blocks[0][1] - blocks[0][0]
 
     def one_episode(q, use_q, push, key):
@@ -176,8 +177,8 @@ def run(settings: SweepSettings, out_dir: str, resume: bool = False,
             carry = jax.block_until_ready(segment_c(carry, jax.random.fold_in(k_loop, i)))
             dt = time.perf_counter() - t0
             run_s += dt
-            progress.tick(dt, i)
             ckpt.save("train", carry, train_segments=i + 1)
+            progress.tick(dt, i)
         q = carry.q
         train_env_steps = s.envs * s.episodes * env.max_steps
         train_episodes = int(carry.stats.episodes)
@@ -227,8 +228,8 @@ def run(settings: SweepSettings, out_dir: str, resume: bool = False,
         out = jax.block_until_ready(eval_c(*block_args(lo, hi), *pad(lo, hi)))
         dt = time.perf_counter() - t0
         run_s += dt
-        progress.tick(dt, b)
         ckpt.save(f"block_{b}", out, **{f"block_{b}": True})
+        progress.tick(dt, b)
         outcomes.append(out)
 
     def gather(k):

@@ -55,7 +55,6 @@ def write_polar(path: str, robot: str, directions_deg: Sequence[float],
     ax.set_title(f"{robot}: largest impulse survived (N·s) by push direction", pad=20)
     ax.set_xticks(np.deg2rad(np.asarray(directions_deg)))
     ax.set_rlabel_position(112.5)
-    ax.text(np.deg2rad(112.5), ax.get_rmax() * 1.05, "N·s", ha="center")
     ax.legend(loc="lower left", bbox_to_anchor=(-0.1, -0.12))
     fig.text(0.99, 0.01, "0° = push toward +x (forward), 90° = toward the left",
              ha="right", fontsize=8)
