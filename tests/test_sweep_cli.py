@@ -8,12 +8,13 @@ import sys
 import numpy as np
 import pytest
 
-from mjxbal.sweep import grid
+from mjxbal.sweep import capture, grid
 
 
-def run_sweep(*args, timeout=60):
+def run_sweep(*args, timeout=60, env=None):
     return subprocess.run([sys.executable, "-m", "mjxbal.sweep", *args],
-                          capture_output=True, text=True, timeout=timeout)
+                          capture_output=True, text=True, timeout=timeout,
+                          env=None if env is None else {**os.environ, **env})
 
 
 @pytest.mark.parametrize("args", [
@@ -56,11 +57,30 @@ TINY = ["--robot", "ars", "--directions", "2", "--resolution", "8", "--max-impul
         "--episodes", "3", "--envs", "8", "--seed", "3", "--chunk", "8"]
 
 
-@pytest.mark.timeout(420)
-def test_tiny_sweep_end_to_end(tmp_path):
-    out = tmp_path / "ars"
+def test_capture_point_geometry():
+    square = capture.convex_hull(np.array([[1, 1], [-1, 1], [-1, -1], [1, -1], [0, 0.5]]))
+    assert len(square) == 4
+    assert capture.distance_to_edge(square, np.zeros(2), 0.0) == pytest.approx(1.0)
+    assert capture.distance_to_edge(square, np.zeros(2), np.pi / 4) == pytest.approx(np.sqrt(2))
+    assert capture.distance_to_edge(square, np.array([0.5, 0.0]), np.pi) == pytest.approx(1.5)
+
+
+@pytest.fixture(scope="module")
+def tiny_full(tmp_path_factory):
+    """One uninterrupted tiny sweep on one device, shared by the tests below."""
+    out = tmp_path_factory.mktemp("full") / "ars"
     r = run_sweep(*TINY, "--out", str(out), timeout=400)
     assert r.returncode == 0, r.stderr[-2000:]
+    return out, r
+
+
+def rows(out):
+    return json.loads((out / "sweep.json").read_text())["rows"]
+
+
+@pytest.mark.timeout(420)
+def test_tiny_sweep_end_to_end(tiny_full):
+    out, r = tiny_full
     for name in ("sweep.csv", "sweep.json", "polar.png"):
         assert (out / name).stat().st_size > 0
     payload = json.loads((out / "sweep.json").read_text())
@@ -68,8 +88,10 @@ def test_tiny_sweep_end_to_end(tmp_path):
     row = payload["rows"][0]
     assert row["direction_deg"] == 0.0
     assert {"baseline_impulse", "ars_impulse"} <= set(row)
-    # a 70 kg adult on flat feet: some push is survived, and not an absurd one
-    assert 8.0 <= row["baseline_impulse"] <= 40.0
+    # a 70 kg adult on flat feet: some push is survived, and never more than the
+    # capture-point bound of an inverted pendulum on the same feet allows
+    for row_ in payload["rows"]:
+        assert 8.0 <= row_["baseline_impulse"] <= row_["capture_point_bound"]
     meta = payload["meta"]
     assert meta["seed"] == 3 and meta["env_steps"] > 0 and meta["train_episodes"] > 0 and meta["physics_steps_per_s"] > 0
     assert meta["nonfinite_episodes"] == {"baseline": 0, "ars": 0}
@@ -80,12 +102,10 @@ def test_tiny_sweep_end_to_end(tmp_path):
 
 
 @pytest.mark.timeout(600)
-def test_killed_sweep_resumes_to_the_same_table(tmp_path):
+def test_killed_sweep_resumes_to_the_same_table(tmp_path, tiny_full):
     """Kill a sweep after its second training segment, resume it, and get the table of
     an uninterrupted run with the same seed, bit for bit, without redoing training."""
-    full, cut = tmp_path / "full", tmp_path / "cut"
-    r = run_sweep(*TINY, "--out", str(full), timeout=400)
-    assert r.returncode == 0, r.stderr[-2000:]
+    full, cut = tiny_full[0], tmp_path / "cut"
 
     proc = subprocess.Popen([sys.executable, "-m", "mjxbal.sweep", *TINY, "--out", str(cut)],
                             stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
@@ -108,6 +128,18 @@ def test_killed_sweep_resumes_to_the_same_table(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     assert "resumed training after segment 2/3" in r.stderr
     assert "train segment 1/3" not in r.stderr and "train segment 3/3" in r.stderr
-    rows = lambda p: json.loads((p / "sweep.json").read_text())["rows"]  # noqa: E731
     assert rows(cut) == rows(full)
     assert (full / "sweep.csv").read_text() == (cut / "sweep.csv").read_text()
+
+
+@pytest.mark.timeout(400)
+def test_two_devices_give_the_one_device_table(tmp_path, tiny_full):
+    """The push grid sharded over two (forced host) devices gives the same table."""
+    two = {"XLA_FLAGS": "--xla_force_host_platform_device_count=2"}
+    both = tmp_path / "two"
+    r = run_sweep(*TINY, "--devices", "2", "--out", str(both), timeout=300, env=two)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "sharded over 2 devices" in r.stderr
+    assert rows(both) == rows(tiny_full[0])
+    r = run_sweep(*TINY, "--devices", "3", "--out", str(both), env=two)
+    assert r.returncode == 2 and "JAX sees 2" in r.stderr

@@ -25,6 +25,8 @@ from mjxbal.envs.base import PushParams, State
 
 LEG_JOINTS = ("hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
 ARM_JOINTS = ("shoulder_pitch", "shoulder_roll")
+SOLE_GEOMS = tuple(f"{side}_{part}" for side in ("left", "right")
+                   for part in ("heel_in", "heel_out", "toe_in", "toe_out"))
 FORBIDDEN_FLOOR_GEOMS = ("left_hand", "right_hand", "left_knee", "right_knee", "torso", "head")
 FEATURE_NAMES = ("com_x", "com_y", "com_vel_x", "com_vel_y",
                  "lean_fwd", "lean_left", "lean_rate_fwd", "lean_rate_left")

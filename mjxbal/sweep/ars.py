@@ -45,6 +45,7 @@ class SweepSettings:
     policy: str = "shared"
     bins: int = 5              # discretiser cells per feature
     chunk: int = 256           # envs stepped per vmapped chunk
+    devices: int = 0           # JAX devices to shard push blocks over (0: all)
 
 
 @dataclasses.dataclass
@@ -209,8 +210,20 @@ def run(settings: SweepSettings, out_dir: str, resume: bool = False,
     else:
         raise ValueError(f"unknown policy {s.policy!r}; known: {', '.join(POLICIES)}")
 
+    # Push blocks are independent rows: shard them over the devices (each device runs
+    # its rows with the same per-row programs, so the table does not depend on it).
+    n_dev = len(jax.devices()) if s.devices == 0 else s.devices
+    block_size = -(-block_size // n_dev) * n_dev
+    if n_dev > 1:
+        from jax.sharding import Mesh, PartitionSpec as P
+
+        mesh = Mesh(np.array(jax.devices()[:n_dev]), ("rows",))
+        evaluate_block = jax.shard_map(evaluate_block, mesh=mesh,
+                                       in_specs=(P(), P("rows"), P("rows"), P("rows")),
+                                       out_specs=P("rows"), check_vma=False)
     what = "evaluation" if s.policy == "shared" else "per-push training + evaluation"
-    log(f"compiling {what} ({len(blocks)} blocks of {block_size} pushes) ...")
+    log(f"compiling {what} ({len(blocks)} blocks of {block_size} pushes"
+        f"{f', sharded over {n_dev} devices' if n_dev > 1 else ''}) ...")
     pad = lambda lo, hi: (_pad_rows(jax.tree.map(lambda x: x[lo:hi], cells), block_size),  # noqa: E731
                           _pad_rows(cell_keys[lo:hi], block_size),
                           _pad_rows(train_keys[lo:hi], block_size))

@@ -42,6 +42,8 @@ def parser() -> argparse.ArgumentParser:
                         "whose one table per cell must fit in memory)")
     p.add_argument("--chunk", type=int, default=d.chunk, help="envs per vmapped chunk")
     p.add_argument("--seed", type=int, default=d.seed)
+    p.add_argument("--devices", type=int, default=d.devices,
+                   help="JAX devices to shard the push grid over (default 0: all)")
     p.add_argument("--policy", default=d.policy, choices=ars_sweep.POLICIES,
                    help="shared: one Q-table over random pushes (default); "
                         "per-push: the paper's one table per push setting")
@@ -57,6 +59,8 @@ def validate(args: argparse.Namespace) -> None:
     for name in ("directions", "episodes", "envs", "bins", "chunk"):
         if getattr(args, name) < 1:
             raise UsageError(f"--{name} must be a positive integer, got {getattr(args, name)}")
+    if args.devices < 0:
+        raise UsageError(f"--devices must be 0 (all) or positive, got {args.devices}")
     if not args.resolution > 0:
         raise UsageError(f"--resolution must be positive, got {args.resolution}")
     if not args.max_impulse >= args.resolution:
@@ -82,7 +86,7 @@ def settings_from(args: argparse.Namespace) -> ars_sweep.SweepSettings:
     return ars_sweep.SweepSettings(
         directions=args.directions, resolution=args.resolution, max_impulse=args.max_impulse,
         episodes=args.episodes, envs=args.envs, seed=args.seed, policy=args.policy,
-        bins=args.bins, chunk=args.chunk)
+        bins=args.bins, chunk=args.chunk, devices=args.devices)
 
 
 def versions() -> dict[str, str]:
@@ -124,6 +128,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     log = lambda msg: print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr, flush=True)  # noqa: E731
     from mjxbal.sweep.checkpoint import SettingsMismatch
 
+    if args.devices > len(jax.devices()):
+        print(f"{p.prog}: error: --devices {args.devices} but JAX sees {len(jax.devices())}",
+              file=sys.stderr)
+        return 2
     try:
         result = ars_sweep.run(settings, args.out, args.resume, log)
     except SettingsMismatch as e:
@@ -135,12 +143,19 @@ def main(argv: Sequence[str] | None = None) -> int:
               for c in ars_sweep.CONTROLLERS}
     above = {c: grid.survived_above_first_failure(result.survived[c])
              for c in ars_sweep.CONTROLLERS}
+    from mjxbal import envs
+    from mjxbal.envs.ars import SOLE_GEOMS
+    from mjxbal.sweep.capture import lip_bound
+
+    bound = lip_bound(envs.make("ars").mj_model, list(SOLE_GEOMS), "trunk",
+                      result.directions_deg)
     rows = []
     for i, deg in enumerate(result.directions_deg):
         base, ars = float(ranges["baseline"][i]), float(ranges["ars"][i])
         rows.append({"direction_deg": float(deg), "baseline_impulse": base,
                      "ars_impulse": ars,
                      "ratio": round(ars / base, 4) if base > 0 else None,
+                     "capture_point_bound": round(float(bound[i]), 2),
                      "baseline_at_max": bool(base >= result.impulses[-1]),
                      "ars_at_max": bool(ars >= result.impulses[-1])})
     meta = {
@@ -165,11 +180,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                        result.directions_deg,
                        {c: ranges[c] for c in ars_sweep.CONTROLLERS}, ars_sweep.LABELS)
 
-    print(f"{'direction':>9}  {'baseline':>9}  {'ars':>9}  {'ratio':>6}   (N·s; paper: ratio 1.01-1.14)")
+    print(f"{'direction':>9}  {'baseline':>9}  {'ars':>9}  {'ratio':>6}  {'LIP bound':>9}"
+          "   (N·s; paper: ratio 1.01-1.14)")
     for r in rows:
         ratio = f"{r['ratio']:.3f}" if r["ratio"] is not None else "-"
         print(f"{r['direction_deg']:>8.0f}°  {r['baseline_impulse']:>9.1f}  "
-              f"{r['ars_impulse']:>9.1f}  {ratio:>6}")
+              f"{r['ars_impulse']:>9.1f}  {ratio:>6}  {r['capture_point_bound']:>9.1f}")
     print(f"wall {wall:.1f} s (compile {result.compile_s:.1f} s), {result.env_steps} env steps "
           f"({result.physics_steps} physics steps), "
           f"{meta['physics_steps_per_s']:.0f} physics steps/s; "
