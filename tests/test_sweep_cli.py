@@ -143,3 +143,11 @@ def test_two_devices_give_the_one_device_table(tmp_path, tiny_full):
     assert rows(both) == rows(tiny_full[0])
     r = run_sweep(*TINY, "--devices", "3", "--out", str(both), env=two)
     assert r.returncode == 2 and "JAX sees 2" in r.stderr
+
+
+@pytest.mark.parametrize("args", [["--sizes", "0"], ["--sizes", "x"], ["--robot", "nosuchbot"]])
+def test_bench_bad_input_is_one_line_and_exit_2(args):
+    r = subprocess.run([sys.executable, "-m", "mjxbal.bench", *args], capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert len([ln for ln in r.stderr.splitlines() if ln.strip()]) == 1

@@ -8,7 +8,6 @@ time, and the process's peak memory so far. Timings live here, never in tests.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import time
