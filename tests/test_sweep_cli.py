@@ -151,3 +151,16 @@ def test_bench_bad_input_is_one_line_and_exit_2(args):
                        text=True, timeout=60)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert len([ln for ln in r.stderr.splitlines() if ln.strip()]) == 1
+
+
+@pytest.mark.timeout(300)
+def test_per_push_protocol_runs(tmp_path):
+    """The paper's protocol: one Q-table learned per push cell, evaluated on it."""
+    out = tmp_path / "pp"
+    r = run_sweep("--policy", "per-push", "--directions", "2", "--resolution", "8",
+                  "--max-impulse", "40", "--episodes", "1", "--out", str(out), timeout=280)
+    assert r.returncode == 0, r.stderr[-2000:]
+    payload = json.loads((out / "sweep.json").read_text())
+    assert payload["meta"]["policy"] == "per-push" and payload["meta"]["bins"] == 3
+    assert payload["meta"]["train_episodes"] >= 10  # at least one episode per cell
+    assert all(r_["baseline_impulse"] <= r_["capture_point_bound"] for r_ in payload["rows"])

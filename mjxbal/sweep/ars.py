@@ -193,7 +193,7 @@ def run(settings: SweepSettings, out_dir: str, resume: bool = False,
                 jax.tree.map(both, push), both(keys), use_q)
             n = push.impulse.shape[0]
             return (jax.tree.map(lambda x: x[:n], out), jax.tree.map(lambda x: x[n:], out))
-        block_args = lambda lo, hi: (q,)  # noqa: E731
+        lead = (q,)  # the block program's first argument: the one shared table
     elif s.policy == "per-push":
         def evaluate_block(_q, push, keys, tkeys):
             def cell(p, k, tk):
@@ -205,7 +205,7 @@ def run(settings: SweepSettings, out_dir: str, resume: bool = False,
                         stats.episodes)
             base, ars, episodes = chunked_vmap(cell, s.chunk)(push, keys, tkeys)
             return base, ars, episodes
-        block_args = lambda lo, hi: (jnp.zeros(()),)  # noqa: E731
+        lead = (jnp.zeros(()),)  # unused: each cell learns its own table
         train_env_steps = n_cells * s.episodes * env.max_steps
     else:
         raise ValueError(f"unknown policy {s.policy!r}; known: {', '.join(POLICIES)}")
@@ -227,18 +227,18 @@ def run(settings: SweepSettings, out_dir: str, resume: bool = False,
     pad = lambda lo, hi: (_pad_rows(jax.tree.map(lambda x: x[lo:hi], cells), block_size),  # noqa: E731
                           _pad_rows(cell_keys[lo:hi], block_size),
                           _pad_rows(train_keys[lo:hi], block_size))
-    eval_c, c = _timed_compile(evaluate_block, *block_args(0, block_size), *pad(*blocks[0]))
+    eval_c, c = _timed_compile(evaluate_block, *lead, *pad(*blocks[0]))
     compile_s += c
     steps_each = block_size * env.max_steps * (2 + (s.episodes if s.policy == "per-push" else 0))
     progress = Progress(log, "push block", len(blocks), steps_each)
     outcomes = []
     for b, (lo, hi) in enumerate(blocks):
         if ckpt.get(f"block_{b}"):
-            like = jax.eval_shape(eval_c, *block_args(lo, hi), *pad(lo, hi))
+            like = jax.eval_shape(eval_c, *lead, *pad(lo, hi))
             outcomes.append(ckpt.restore(f"block_{b}", like))
             continue
         t0 = time.perf_counter()
-        out = jax.block_until_ready(eval_c(*block_args(lo, hi), *pad(lo, hi)))
+        out = jax.block_until_ready(eval_c(*lead, *pad(lo, hi)))
         dt = time.perf_counter() - t0
         run_s += dt
         ckpt.save(f"block_{b}", out, **{f"block_{b}": True})
