@@ -37,23 +37,17 @@ def control_steps_for(batch: int) -> int:
 
 def bench_size(robot: str, batch: int, chunk: int) -> dict:
     import jax
-    import jax.numpy as jnp
 
     from mjxbal import envs, loops
     from mjxbal.bench import native
-    from mjxbal.envs.base import PushParams
-    from mjxbal.sweep.ars import discretiser
+    from mjxbal.sweep.ars import discretiser, random_push
 
     env = envs.make(robot)
     disc = discretiser(env, 5)
     n_control = control_steps_for(batch)
 
-    def random_push(key):
-        k1, k2 = jax.random.split(key)
-        return PushParams.make(jax.random.uniform(k1, maxval=2 * jnp.pi),
-                               jax.random.uniform(k2, maxval=40.0))
-
-    train = partial(loops.train_q, env, disc, loops.QLearningConfig(), params_fn=random_push,
+    train = partial(loops.train_q, env, disc, loops.QLearningConfig(),
+                    params_fn=random_push(40.0),
                     num_envs=batch, num_steps=n_control, chunk_size=chunk,
                     q_init=env.config.reward_fail)
     key = jax.random.PRNGKey(0)

@@ -25,7 +25,8 @@ from mjxbal import envs, loops
 from mjxbal.agents import Discretiser, QLearningConfig
 from mjxbal.batching import chunked_vmap
 from mjxbal.envs.base import PushParams
-from mjxbal.sweep import grid
+from mjxbal.envs.ars import SOLE_GEOMS
+from mjxbal.sweep import capture, grid
 
 CONTROLLERS = ("baseline", "ars")
 LABELS = {"baseline": "lower body only (arms held)", "ars": "with ARS (Q-learning)"}
@@ -60,6 +61,7 @@ class SweepResult:
     compile_s: float
     run_s: float
     train_episodes: int
+    capture_bound: np.ndarray            # LIP capture-point impulse bound per direction
 
 
 N_FEATURES = 8
@@ -74,6 +76,16 @@ def table_bytes(settings: SweepSettings) -> int:
         n_tables = settings.directions * len(grid.impulses(settings.resolution,
                                                            settings.max_impulse))
     return n_tables * settings.bins ** N_FEATURES * N_ACTIONS * 4
+
+
+def random_push(max_impulse: float) -> Callable[[jax.Array], PushParams]:
+    """A sampler of training pushes: direction uniform on the circle, impulse uniform
+    on [0, max_impulse]."""
+    def sample(key: jax.Array) -> PushParams:
+        k_dir, k_imp = jax.random.split(key)
+        return PushParams.make(jax.random.uniform(k_dir, maxval=2 * jnp.pi),
+                               jax.random.uniform(k_imp, maxval=max_impulse))
+    return sample
 
 
 def discretiser(env, bins: int) -> Discretiser:
@@ -153,15 +165,11 @@ def run(settings: SweepSettings, out_dir: str, resume: bool = False,
         return loops.episode(env, disc, q, use_q, push, key)
 
     if s.policy == "shared":
-        def random_push(key):
-            k_dir, k_imp = jax.random.split(key)
-            return PushParams.make(jax.random.uniform(k_dir, maxval=2 * jnp.pi),
-                                   jax.random.uniform(k_imp, maxval=s.max_impulse))
-
+        push_fn = random_push(s.max_impulse)
         k_init, k_loop = jax.random.split(k_train)
-        init = partial(loops.train_init, env, disc, params_fn=random_push, num_envs=s.envs,
+        init = partial(loops.train_init, env, disc, params_fn=push_fn, num_envs=s.envs,
                        q_init=q_init)
-        segment = partial(loops.train_segment, env, disc, qcfg, params_fn=random_push,
+        segment = partial(loops.train_segment, env, disc, qcfg, params_fn=push_fn,
                           num_steps=env.max_steps, chunk_size=s.chunk)
         log(f"compiling shared Q-learning ({s.envs} envs, {s.episodes} segments of "
             f"{env.max_steps} steps) ...")
@@ -265,4 +273,6 @@ def run(settings: SweepSettings, out_dir: str, resume: bool = False,
     return SweepResult(directions_deg=dirs, impulses=imps, survived=survived,
                        nonfinite=nonfinite, floor_contact=contact, env_steps=int(env_steps),
                        physics_steps=int(env_steps * env.n_substeps), compile_s=compile_s,
-                       run_s=run_s, train_episodes=train_episodes)
+                       run_s=run_s, train_episodes=train_episodes,
+                       capture_bound=capture.lip_bound(env.mj_model, list(SOLE_GEOMS),
+                                                       "trunk", dirs))

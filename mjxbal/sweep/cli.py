@@ -143,19 +143,13 @@ def main(argv: Sequence[str] | None = None) -> int:
               for c in ars_sweep.CONTROLLERS}
     above = {c: grid.survived_above_first_failure(result.survived[c])
              for c in ars_sweep.CONTROLLERS}
-    from mjxbal import envs
-    from mjxbal.envs.ars import SOLE_GEOMS
-    from mjxbal.sweep.capture import lip_bound
-
-    bound = lip_bound(envs.make("ars").mj_model, list(SOLE_GEOMS), "trunk",
-                      result.directions_deg)
     rows = []
     for i, deg in enumerate(result.directions_deg):
         base, ars = float(ranges["baseline"][i]), float(ranges["ars"][i])
         rows.append({"direction_deg": float(deg), "baseline_impulse": base,
                      "ars_impulse": ars,
                      "ratio": round(ars / base, 4) if base > 0 else None,
-                     "capture_point_bound": round(float(bound[i]), 2),
+                     "capture_point_bound": round(float(result.capture_bound[i]), 2),
                      "baseline_at_max": bool(base >= result.impulses[-1]),
                      "ars_at_max": bool(ars >= result.impulses[-1])})
     meta = {
