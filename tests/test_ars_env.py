@@ -9,7 +9,6 @@ import pytest
 from mjxbal.envs import base
 from mjxbal.envs.base import PushParams, mjx
 
-
 N_STEPS = 50  # one compiled rollout length (1 s) serves every test here
 
 
@@ -37,7 +36,8 @@ def start_data(ars_env):
     env = ars_env
     forward = jax.jit(lambda qpos, qvel: mjx.forward(
         env.model, mjx.make_data(env.model).replace(qpos=qpos, qvel=qvel)))
-    return lambda qpos=env.qpos0, qvel=jnp.zeros(env.mj_model.nv): forward(qpos, qvel)
+    still = jnp.zeros(env.mj_model.nv)
+    return lambda qpos=env.qpos0, qvel=still: forward(qpos, qvel)
 
 
 @pytest.fixture(scope="module")

@@ -67,7 +67,8 @@ def test_single_update_is_the_paper_formula():
 def test_batched_update_averages_transitions_that_share_a_cell():
     q = jnp.zeros((2, 2))
     cfg = QLearningConfig(alpha=0.5, gamma=0.0)
-    s = jnp.array([0, 0, 1]); a = jnp.array([1, 1, 0]); r = jnp.array([1.0, 3.0, -4.0])
+    s, a = jnp.array([0, 0, 1]), jnp.array([1, 1, 0])
+    r = jnp.array([1.0, 3.0, -4.0])
     q2 = np.asarray(qlearning.update(q, s, a, r, s, jnp.ones(3), cfg))
     np.testing.assert_allclose(q2, [[0.0, 1.0], [-2.0, 0.0]])  # alpha * mean(1, 3); alpha * -4
 

@@ -93,7 +93,8 @@ def test_tiny_sweep_end_to_end(tiny_full):
     for row_ in payload["rows"]:
         assert 8.0 <= row_["baseline_impulse"] <= row_["capture_point_bound"]
     meta = payload["meta"]
-    assert meta["seed"] == 3 and meta["env_steps"] > 0 and meta["train_episodes"] > 0 and meta["physics_steps_per_s"] > 0
+    assert meta["seed"] == 3 and meta["env_steps"] > 0 and meta["train_episodes"] > 0
+    assert meta["physics_steps_per_s"] > 0
     assert meta["nonfinite_episodes"] == {"baseline": 0, "ars": 0}
     header = (out / "sweep.csv").read_text().splitlines()[0].split(",")
     assert header[:3] == ["direction_deg", "baseline_impulse", "ars_impulse"]

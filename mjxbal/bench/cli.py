@@ -74,10 +74,11 @@ def plot(path: str, robot: str, rows: list[dict]) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
+    import io
+
     import matplotlib.pyplot as plt
 
     from mjxbal.sweep.output import atomic_write
-    import io
 
     b = [r["batch"] for r in rows]
     fig, ax = plt.subplots(figsize=(6, 4))

@@ -24,8 +24,8 @@ import numpy as np
 from mjxbal import envs, loops
 from mjxbal.agents import Discretiser, QLearningConfig
 from mjxbal.batching import chunked_vmap
-from mjxbal.envs.base import PushParams
 from mjxbal.envs.ars import SOLE_GEOMS
+from mjxbal.envs.base import PushParams
 from mjxbal.sweep import capture, grid
 
 CONTROLLERS = ("baseline", "ars")
@@ -223,7 +223,8 @@ def run(settings: SweepSettings, out_dir: str, resume: bool = False,
     n_dev = len(jax.devices()) if s.devices == 0 else s.devices
     block_size = -(-block_size // n_dev) * n_dev
     if n_dev > 1:
-        from jax.sharding import Mesh, PartitionSpec as P
+        from jax.sharding import Mesh
+        from jax.sharding import PartitionSpec as P
 
         mesh = Mesh(np.array(jax.devices()[:n_dev]), ("rows",))
         evaluate_block = jax.shard_map(evaluate_block, mesh=mesh,
@@ -254,8 +255,8 @@ def run(settings: SweepSettings, out_dir: str, resume: bool = False,
         outcomes.append(out)
 
     def gather(k):
-        parts = [jax.tree.map(lambda x: np.asarray(x)[: hi - lo], o[k])
-                 for o, (lo, hi) in zip(outcomes, blocks)]
+        parts = [jax.tree.map(lambda x, n=hi - lo: np.asarray(x)[:n], o[k])
+                 for o, (lo, hi) in zip(outcomes, blocks, strict=True)]
         return jax.tree.map(lambda *xs: np.concatenate(xs), *parts)
 
     survived, nonfinite, contact = {}, {}, {}

@@ -31,7 +31,7 @@ def distance_to_edge(hull: np.ndarray, origin: np.ndarray, theta: float) -> floa
     """Distance from `origin` (inside the hull) to its boundary along direction theta."""
     u = np.array([np.cos(theta), np.sin(theta)])
     best = np.inf
-    for a, b in zip(hull, np.roll(hull, -1, axis=0)):
+    for a, b in zip(hull, np.roll(hull, -1, axis=0), strict=True):
         e = b - a
         denom = u[0] * (-e[1]) + u[1] * e[0]  # solve origin + t u = a + s e
         if abs(denom) < 1e-12:

@@ -114,9 +114,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{p.prog}: error: {e}", file=sys.stderr)
         return 2
 
-    from mjxbal.sweep import grid, output  # after validation: these import jax
-
     import jax
+
+    from mjxbal.sweep import grid, output  # after validation: these import jax
 
     # Reuse compiled programs across runs (the first run compiles for about a minute).
     jax.config.update("jax_compilation_cache_dir", os.environ.get(
