@@ -16,7 +16,15 @@ def _ars(**overrides: Any) -> Any:
     return ArsEnv(dataclasses.replace(ArsConfig(), **overrides))
 
 
+def _nao(**overrides: Any) -> Any:
+    import dataclasses
+
+    from mjxbal.envs.nao import NaoConfig, NaoEnv
+    return NaoEnv(dataclasses.replace(NaoConfig(), **overrides))
+
+
 _REGISTRY["ars"] = _ars
+_REGISTRY["nao"] = _nao
 ROBOTS: tuple[str, ...] = tuple(_REGISTRY)
 
 
