@@ -5,9 +5,12 @@ import tempfile
 
 import pytest
 
+from mjxbal import compile_cache
+
 # One persistent XLA compilation cache for this test session, shared with the sweep
 # subprocesses, so that a program compiled once is not compiled again.
-_CACHE = os.path.join(tempfile.gettempdir(), f"mjxbal-test-jax-cache-{os.getuid()}")
+# The folder is named after this CPU (see mjxbal.compile_cache): /tmp may be shared.
+_CACHE = compile_cache.cache_dir(os.path.join(tempfile.gettempdir(), f"mjxbal-test-jax-cache-{os.getuid()}"))
 os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", _CACHE)
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")
 

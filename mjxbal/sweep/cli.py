@@ -116,12 +116,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     import jax
 
+    from mjxbal import compile_cache
     from mjxbal.sweep import grid, output  # after validation: these import jax
 
     # Reuse compiled programs across runs (the first run compiles for about a minute).
-    jax.config.update("jax_compilation_cache_dir", os.environ.get(
-        "JAX_COMPILATION_CACHE_DIR", os.path.join(os.path.expanduser("~"), ".cache", "mjxbal", "jax")))
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
+    compile_cache.enable()
 
     settings = settings_from(args)
     t0 = time.perf_counter()

@@ -1,0 +1,48 @@
+"""Where compiled XLA programs are kept between runs.
+
+XLA:CPU programs are compiled for the host's instruction set; loading one compiled on
+another CPU can crash with SIGILL (XLA only warns). Home directories and /tmp are often
+shared between machines, so the cache lives in a folder named after this host's CPU
+features and the jax version.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import platform
+
+
+def host_tag() -> str:
+    """A short hash of this CPU's feature flags, machine type and jax version."""
+    import jax
+
+    flags = ""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("flags"):
+                    flags = line
+                    break
+    except OSError:
+        pass
+    text = f"{platform.machine()}|{platform.processor()}|{flags}|{jax.__version__}"
+    return hashlib.sha1(text.encode()).hexdigest()[:12]
+
+
+def cache_dir(base: str | None = None) -> str:
+    """`base` / host tag; without `base`, $JAX_COMPILATION_CACHE_DIR as given (the
+    user's explicit choice) or else ~/.cache/mjxbal/jax / host tag."""
+    if base is None and os.environ.get("JAX_COMPILATION_CACHE_DIR"):
+        return os.environ["JAX_COMPILATION_CACHE_DIR"]
+    base = base or os.path.join(os.path.expanduser("~"), ".cache", "mjxbal", "jax")
+    return os.path.join(base, host_tag())
+
+
+def enable(base: str | None = None, min_compile_secs: float = 1.0) -> str:
+    """Turn on jax's persistent compilation cache in `cache_dir(base)`; returns it."""
+    import jax
+
+    path = cache_dir(base)
+    jax.config.update("jax_compilation_cache_dir", path)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", min_compile_secs)
+    return path
