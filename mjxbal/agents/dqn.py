@@ -1,0 +1,230 @@
+"""Deep Q-learning (DQN) as pure JAX functions over a `DQNState` pytree.
+
+It follows the paper's Algorithm 2, which is the common Keras DQN recipe: an online
+and a target MLP, a replay memory sampled uniformly, a Huber loss on a Bellman target
+blended with the current estimate (the recipe's "learning rate" 0.7), discount 0.618,
+batches of 128, a gradient step every 4 steps or at an episode's end once the memory
+holds 1000 transitions, a target copy at an episode's end once 100 steps have passed
+since the last copy, and epsilon-greedy exploration decaying per episode.
+
+Nothing here branches in Python on a traced value, so a whole training run can be one
+`lax.scan`, jitted and vmapped over seeds and over the initial exploration rate `eps0`
+(which lives in the state, not in the static `DQNConfig`). It knows no robot: any
+observation vector and any number of discrete actions will do.
+"""
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import flax.linen as nn
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+from brax.training.replay_buffers import ReplayBufferState, UniformSamplingQueue
+from flax import struct
+
+Params = Any
+
+
+@dataclasses.dataclass(frozen=True)
+class DQNConfig:
+    """Static hyperparameters (hashable, so usable as a jit static argument).
+
+    Defaults are Algorithm 2's / the Keras recipe's. With `bellman_blend` 1 the target
+    is the standard DQN one. `double_dqn` evaluates the online net's argmax with the
+    target net. With `terminal_on_timeout` False a time-cap end bootstraps and only a
+    failure is terminal (the loop decides which flag it passes as `terminal`).
+    """
+
+    hidden: tuple[int, ...] = (24, 12)
+    learning_rate: float = 1e-3
+    batch_size: int = 128
+    gamma: float = 0.618
+    bellman_blend: float = 0.7
+    huber_delta: float = 1.0
+    buffer_size: int = 50_000
+    min_replay: int = 1000
+    train_every: int = 4
+    target_copy_min_steps: int = 100
+    eps_min: float = 0.01
+    eps_decay: float = 0.01
+    double_dqn: bool = False
+    terminal_on_timeout: bool = True
+
+
+class QNetwork(nn.Module):
+    """ReLU MLP with a linear output, one Q-value per action. He-uniform kernels, as
+    in the Keras recipe; the output layer is named `out` so that the number of actions
+    can be read back from the params."""
+
+    hidden: tuple[int, ...]
+    num_actions: int
+
+    @nn.compact
+    def __call__(self, x: jax.Array) -> jax.Array:
+        init = nn.initializers.he_uniform()
+        for i, width in enumerate(self.hidden):
+            x = nn.relu(nn.Dense(width, kernel_init=init, name=f"hidden_{i}")(x))
+        return nn.Dense(self.num_actions, kernel_init=init, name="out")(x)
+
+
+@struct.dataclass
+class DQNState:
+    """Everything a DQN learner carries: both nets, Adam's state, the replay memory,
+    the step counters and the per-run initial exploration rate `eps0`."""
+
+    params: Params
+    target_params: Params
+    opt_state: optax.OptState
+    buffer: ReplayBufferState
+    steps_since_copy: jax.Array  # env steps since the last target copy (int32)
+    episode: jax.Array  # episodes ended so far (int32)
+    updates: jax.Array  # gradient steps taken so far (int32)
+    eps0: jax.Array  # exploration rate of episode 0 (float32)
+
+
+def _num_actions(params: Params) -> int:
+    return params["params"]["out"]["bias"].shape[-1]
+
+
+def _network(config: DQNConfig, num_actions: int) -> QNetwork:
+    return QNetwork(hidden=tuple(config.hidden), num_actions=num_actions)
+
+
+def _optimizer(config: DQNConfig) -> optax.GradientTransformation:
+    return optax.adam(config.learning_rate)
+
+
+def _transition(obs: Any, action: Any, reward: Any, next_obs: Any,
+                terminal: Any) -> dict[str, jax.Array]:
+    """One replay row; all float32 so that brax flattens it without casts."""
+    f = lambda x: jnp.asarray(x, jnp.float32)  # noqa: E731
+    return dict(obs=f(obs), action=f(action), reward=f(reward), next_obs=f(next_obs),
+                terminal=f(terminal))
+
+
+def _buffer(config: DQNConfig, obs_size: int) -> UniformSamplingQueue:
+    """The replay memory's (stateless) operations; its state is `DQNState.buffer`.
+
+    brax's queue is a FIFO that, once full, rolls the whole memory by one row on every
+    insert, so an insert then costs O(buffer_size); under vmap its `lax.cond` becomes a
+    select and the roll is computed on every insert, full or not."""
+    z = np.zeros(obs_size, np.float32)
+    dummy = _transition(z, 0.0, 0.0, z, 0.0)
+    return UniformSamplingQueue(config.buffer_size, dummy, config.batch_size)
+
+
+def init(config: DQNConfig, obs_size: int, num_actions: int, key: jax.Array,
+         eps0: Any) -> DQNState:
+    """A fresh learner: random online net, target = online, empty replay memory."""
+    k_net, k_buffer = jax.random.split(key)
+    params = _network(config, num_actions).init(k_net, jnp.zeros(obs_size, jnp.float32))
+    zero = jnp.zeros((), jnp.int32)
+    return DQNState(params=params, target_params=params,
+                    opt_state=_optimizer(config).init(params),
+                    buffer=_buffer(config, obs_size).init(k_buffer),
+                    steps_since_copy=zero, episode=zero, updates=zero,
+                    eps0=jnp.asarray(eps0, jnp.float32))
+
+
+def epsilon(state: DQNState, config: DQNConfig) -> jax.Array:
+    """This episode's exploration rate, eps_min + (eps0 - eps_min) exp(-decay episode)
+    (Algorithm 2; episode 0 explores at eps0)."""
+    decay = jnp.exp(-config.eps_decay * state.episode.astype(jnp.float32))
+    return config.eps_min + (state.eps0 - config.eps_min) * decay
+
+
+def q_values(config: DQNConfig, params: Params, obs: jax.Array) -> jax.Array:
+    """Q(obs, .) for one observation (obs_dim,) or a batch (..., obs_dim)."""
+    return _network(config, _num_actions(params)).apply(params, obs)
+
+
+def greedy(config: DQNConfig, params: Params, obs: jax.Array) -> jax.Array:
+    """argmax_a Q(obs, a) (int32); ties go to the lowest action index."""
+    return jnp.argmax(q_values(config, params, obs), axis=-1).astype(jnp.int32)
+
+
+def act(config: DQNConfig, state: DQNState, obs: jax.Array, key: jax.Array) -> jax.Array:
+    """Epsilon-greedy action on the online net for one observation."""
+    k_explore, k_action = jax.random.split(key)
+    explore = jax.random.uniform(k_explore) < epsilon(state, config)
+    random_action = jax.random.randint(k_action, (), 0, _num_actions(state.params))
+    return jnp.where(explore, random_action, greedy(config, state.params, obs)).astype(
+        jnp.int32)
+
+
+def loss_fn(config: DQNConfig, params: Params, target_params: Params,
+            batch: dict[str, jax.Array]) -> jax.Array:
+    """Mean Huber loss between Q(s, a) and the blended, gradient-free target
+    (1 - blend) Q(s, a) + blend (r + gamma (1 - terminal) Q_target(s', a*)), where a*
+    is the target net's argmax, or the online net's with `double_dqn`."""
+    action = batch["action"].astype(jnp.int32)[:, None]
+    q_taken = jnp.take_along_axis(q_values(config, params, batch["obs"]), action, 1)[:, 0]
+    q_next = q_values(config, target_params, batch["next_obs"])
+    if config.double_dqn:
+        best = greedy(config, params, batch["next_obs"])[:, None]
+        next_value = jnp.take_along_axis(q_next, best, 1)[:, 0]
+    else:
+        next_value = q_next.max(-1)
+    bellman = batch["reward"] + config.gamma * (1.0 - batch["terminal"]) * next_value
+    target = (1.0 - config.bellman_blend) * q_taken + config.bellman_blend * bellman
+    target = jax.lax.stop_gradient(target)
+    return optax.losses.huber_loss(q_taken, target, delta=config.huber_delta).mean()
+
+
+def _train_step(config: DQNConfig, buffer: UniformSamplingQueue, state: DQNState
+                ) -> tuple[tuple[Params, optax.OptState, jax.Array], jax.Array]:
+    """One Adam step on a uniformly sampled batch. Returns only what changes (params,
+    Adam's state, the buffer's key), so that the `lax.cond` around it (a select under
+    vmap) does not carry the replay data."""
+    buffer_state, batch = buffer.sample_internal(state.buffer)
+    loss, grads = jax.value_and_grad(
+        lambda p: loss_fn(config, p, state.target_params, batch))(state.params)
+    updates, opt_state = _optimizer(config).update(grads, state.opt_state, state.params)
+    return (optax.apply_updates(state.params, updates), opt_state, buffer_state.key), loss
+
+
+def update(config: DQNConfig, state: DQNState, obs: jax.Array, action: jax.Array,
+           reward: jax.Array, next_obs: jax.Array, terminal: jax.Array,
+           done: jax.Array) -> tuple[DQNState, jax.Array]:
+    """Store one transition and do what Algorithm 2 does after an env step.
+
+    The online net takes a gradient step when `steps_since_copy % train_every == 0` or
+    the episode is `done`, once the memory holds `min_replay` transitions. When `done`,
+    the target net becomes a copy of the online net if `steps_since_copy >=
+    target_copy_min_steps` (the counter then restarts at 0), and the episode counter
+    advances. `terminal` (no bootstrap) and `done` (episode end) are separate so that a
+    time-cap end may bootstrap. Returns the new state and the loss (NaN without a step).
+    """
+    buffer = _buffer(config, obs.shape[-1])
+    row = jax.tree.map(lambda x: x[None], _transition(obs, action, reward, next_obs,
+                                                      terminal))
+    # insert_internal, not insert: the public one updates a Python-side size counter,
+    # which means nothing under jit and vmap.
+    buffer_state = buffer.insert_internal(state.buffer, row)
+    steps = state.steps_since_copy + 1
+    done = jnp.asarray(done) > 0
+    ready = buffer.size(buffer_state) >= config.min_replay
+    train_now = ready & ((steps % config.train_every == 0) | done)
+    state = state.replace(buffer=buffer_state, steps_since_copy=steps)
+    skip = lambda: ((state.params, state.opt_state, buffer_state.key),  # noqa: E731
+                    jnp.full((), jnp.nan, jnp.float32))
+    (params, opt_state, buffer_key), loss = jax.lax.cond(
+        train_now, lambda: _train_step(config, buffer, state), skip)
+    state = state.replace(params=params, opt_state=opt_state,
+                          buffer=buffer_state.replace(key=buffer_key),
+                          updates=state.updates + train_now.astype(jnp.int32))
+
+    copy = done & (steps >= config.target_copy_min_steps)
+    target = jax.tree.map(lambda o, t: jnp.where(copy, o, t), state.params,
+                          state.target_params)
+    return state.replace(target_params=target,
+                         steps_since_copy=jnp.where(copy, 0, steps).astype(jnp.int32),
+                         episode=state.episode + done.astype(jnp.int32)), loss
+
+
+def replay_size(state: DQNState) -> jax.Array:
+    """Transitions held in the replay memory (at most `buffer_size`)."""
+    return state.buffer.insert_position - state.buffer.sample_position

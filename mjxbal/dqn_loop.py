@@ -1,0 +1,169 @@
+"""A whole DQN training run on one env as a single `lax.scan`, and a greedy rollout.
+
+The env is anything with `reset(key, params)`, `step(state, action, params)`,
+`num_actions` and `observation_size` whose State has `obs/reward/done/failed/step`.
+An ended episode restarts inside the scan from a fresh reset state. Once
+`max_episodes` episodes have ended the run freezes (every later step is a masked
+no-op; only the replay memory, never read again, is left unmasked), so that runs
+vmapped over seeds and `eps0` each see exactly `max_episodes` episodes although their
+episodes differ in length. Close over or mark static `env`, `config`,
+`num_steps`, `max_episodes` and `snapshot_steps` to jit; vmap over `key` and `eps0`:
+
+    train = functools.partial(train_dqn, env, config, params=env_params,
+                              num_steps=5000, max_episodes=300)
+    runs = jax.jit(jax.vmap(train))(jax.random.split(key, 4), jnp.array([1., 1., .5, .5]))
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from mjxbal.agents import dqn
+from mjxbal.agents.dqn import DQNConfig, DQNState
+
+
+@struct.dataclass
+class DQNRun:
+    """What a training run returns.
+
+    `episode_lengths` (control steps) and `episode_failed` have shape (max_episodes,);
+    entries past `episodes_done` are 0. `snapshots` are the online params (leading axis
+    len(snapshot_steps)) right after each of `snapshot_steps` total env steps; where
+    `snapshot_reached` is False the run ended before that step and the entry holds
+    the final params. `last_loss` is the loss of the last gradient step (NaN if none).
+    """
+
+    online_params: Any
+    target_params: Any
+    episode_lengths: jax.Array
+    episode_failed: jax.Array
+    episodes_done: jax.Array
+    env_steps: jax.Array
+    updates: jax.Array
+    last_loss: jax.Array
+    snapshots: Any
+    snapshot_reached: jax.Array
+    snapshot_steps: tuple[int, ...] = struct.field(pytree_node=False, default=())
+
+
+@struct.dataclass
+class _Carry:
+    env_state: Any
+    agent: DQNState
+    env_steps: jax.Array
+    episodes_done: jax.Array
+    lengths: jax.Array
+    failed: jax.Array
+    snapshots: Any
+    last_loss: jax.Array
+
+
+def _where_tree(cond: jax.Array, a: Any, b: Any) -> Any:
+    return jax.tree.map(lambda x, y: jnp.where(cond, x, y), a, b)
+
+
+def _train_step(env: Any, config: DQNConfig, env_params: Any, snap_at: jax.Array,
+                max_episodes: int, c: _Carry, key: jax.Array) -> _Carry:
+    """One control step: act, step the env, learn, record, restart the episode if it
+    ended."""
+    k_act, k_reset = jax.random.split(key)
+    obs = c.env_state.obs
+    action = dqn.act(config, c.agent, obs, k_act)
+    nxt = env.step(c.env_state, action, env_params)
+    terminal = nxt.done if config.terminal_on_timeout else nxt.failed
+    agent, loss = dqn.update(config, c.agent, obs, action, nxt.reward, nxt.obs,
+                             terminal, nxt.done)
+    done = nxt.done > 0
+    env_steps = c.env_steps + 1
+
+    ep = jnp.minimum(c.episodes_done, max_episodes - 1)
+    lengths = c.lengths.at[ep].set(jnp.where(done, nxt.step, c.lengths[ep]))
+    failed = c.failed.at[ep].set(jnp.where(done, nxt.failed, c.failed[ep]))
+
+    hit = snap_at == env_steps
+
+    def snap(old, new):
+        return jnp.where(hit.reshape(hit.shape + (1,) * new.ndim), new[None], old)
+
+    snapshots = jax.tree.map(snap, c.snapshots, agent.params)
+    env_state = jax.lax.cond(done, lambda: env.reset(k_reset, env_params), lambda: nxt)
+    last_loss = jnp.where(agent.updates > c.agent.updates, loss, c.last_loss)
+    return _Carry(env_state=env_state, agent=agent, env_steps=env_steps,
+                  episodes_done=c.episodes_done + done.astype(jnp.int32),
+                  lengths=lengths, failed=failed, snapshots=snapshots,
+                  last_loss=last_loss)
+
+
+def train_dqn(env: Any, config: DQNConfig, key: jax.Array, eps0: Any, params: Any,
+              num_steps: int, max_episodes: int,
+              snapshot_steps: tuple[int, ...] = (500, 1000, 1500, 2000)) -> DQNRun:
+    """Train a fresh DQN on `env` (with per-episode `params`, the same every episode)
+    for `num_steps` control steps or until `max_episodes` episodes have ended,
+    whichever comes first; later steps are masked no-ops. Jittable with everything but
+    `key`, `eps0` and `params` static; vmappable over `key` and `eps0`."""
+    k_env, k_agent, k_loop = jax.random.split(key, 3)
+    agent = dqn.init(config, env.observation_size, env.num_actions, k_agent, eps0)
+    snap_at = jnp.asarray(snapshot_steps, jnp.int32).reshape(-1)
+    num_snaps = snap_at.shape[0]
+    carry = _Carry(
+        env_state=env.reset(k_env, params), agent=agent,
+        env_steps=jnp.zeros((), jnp.int32), episodes_done=jnp.zeros((), jnp.int32),
+        lengths=jnp.zeros(max_episodes, jnp.int32),
+        failed=jnp.zeros(max_episodes, jnp.float32),
+        snapshots=jax.tree.map(lambda p: jnp.broadcast_to(p, (num_snaps,) + p.shape),
+                               agent.params),
+        last_loss=jnp.full((), jnp.nan, jnp.float32))
+
+    def body(c: _Carry, k: jax.Array) -> tuple[_Carry, None]:
+        # Freeze by selection once max_episodes have ended. The replay memory is exempt
+        # (nothing reads it after that): under vmap a cond or select over it would copy
+        # the whole memory every step, which made a 4-run batch about 7x slower.
+        new = _train_step(env, config, params, snap_at, max_episodes, c, k)
+        out = _where_tree(c.episodes_done < max_episodes, new, c)
+        return out.replace(agent=out.agent.replace(buffer=new.agent.buffer)), None
+
+    c, _ = jax.lax.scan(body, carry, jax.random.split(k_loop, num_steps))
+    reached = snap_at <= c.env_steps
+    snapshots = jax.tree.map(
+        lambda s, p: jnp.where(reached.reshape(reached.shape + (1,) * p.ndim), s, p[None]),
+        c.snapshots, c.agent.params)
+    return DQNRun(online_params=c.agent.params, target_params=c.agent.target_params,
+                  episode_lengths=c.lengths, episode_failed=c.failed,
+                  episodes_done=c.episodes_done, env_steps=c.env_steps,
+                  updates=c.agent.updates, last_loss=c.last_loss, snapshots=snapshots,
+                  snapshot_reached=reached, snapshot_steps=tuple(snapshot_steps))
+
+
+@struct.dataclass
+class GreedyTrace:
+    """A greedy rollout: `obs[t]` is what the policy saw before its t-th action and
+    `actions[t]` that action; after the episode ended both are masked (the last obs
+    repeats, actions are -1). `end_step` is the control step at which it ended, or
+    num_steps; `failed` says whether it ended in a fall."""
+
+    obs: jax.Array
+    actions: jax.Array
+    end_step: jax.Array
+    failed: jax.Array
+
+
+def evaluate_greedy(env: Any, config: DQNConfig, params: Any, key: jax.Array,
+                    env_params: Any, num_steps: int) -> GreedyTrace:
+    """Run the greedy policy of online `params` from `env.reset(key, env_params)` for
+    `num_steps` control steps, without restarting after the episode ends."""
+
+    def body(s: Any, _: None) -> tuple[Any, tuple[jax.Array, jax.Array]]:
+        ended = s.done > 0
+        action = dqn.greedy(config, params, s.obs)
+        nxt = _where_tree(ended, s, env.step(s, action, env_params))
+        return nxt, (s.obs, jnp.where(ended, -1, action))
+
+    final, (obs, actions) = jax.lax.scan(body, env.reset(key, env_params), None,
+                                         length=num_steps)
+    ended = final.done > 0
+    end_step = jnp.where(ended, final.step, num_steps).astype(jnp.int32)
+    return GreedyTrace(obs=obs, actions=actions, end_step=end_step,
+                       failed=jnp.where(ended, final.failed, 0.0))
