@@ -49,10 +49,17 @@ class DQNRun:
     snapshot_steps: tuple[int, ...] = struct.field(pytree_node=False, default=())
 
 
+SNAPSHOT_STEPS = (500, 1000, 1500, 2000)  # the paper's Figure 8
+
+
 @struct.dataclass
 class _Carry:
+    """A training run in progress (a pytree: checkpoint it, resume it)."""
+
     env_state: Any
     agent: DQNState
+    loop_key: jax.Array
+    tick: jax.Array  # scan steps taken, frozen or not (int32): the step's key index
     env_steps: jax.Array
     episodes_done: jax.Array
     lengths: jax.Array
@@ -91,41 +98,54 @@ def _train_step(env: Any, config: DQNConfig, env_params: Any, snap_at: jax.Array
     snapshots = jax.tree.map(snap, c.snapshots, agent.params)
     env_state = jax.lax.cond(done, lambda: env.reset(k_reset, env_params), lambda: nxt)
     last_loss = jnp.where(agent.updates > c.agent.updates, loss, c.last_loss)
-    return _Carry(env_state=env_state, agent=agent, env_steps=env_steps,
-                  episodes_done=c.episodes_done + done.astype(jnp.int32),
-                  lengths=lengths, failed=failed, snapshots=snapshots,
-                  last_loss=last_loss)
+    return c.replace(env_state=env_state, agent=agent, env_steps=env_steps,
+                     episodes_done=c.episodes_done + done.astype(jnp.int32),
+                     lengths=lengths, failed=failed, snapshots=snapshots,
+                     last_loss=last_loss)
 
 
-def train_dqn(env: Any, config: DQNConfig, key: jax.Array, eps0: Any, params: Any,
-              num_steps: int, max_episodes: int,
-              snapshot_steps: tuple[int, ...] = (500, 1000, 1500, 2000)) -> DQNRun:
-    """Train a fresh DQN on `env` (with per-episode `params`, the same every episode)
-    for `num_steps` control steps or until `max_episodes` episodes have ended,
-    whichever comes first; later steps are masked no-ops. Jittable with everything but
-    `key`, `eps0` and `params` static; vmappable over `key` and `eps0`."""
+def train_start(env: Any, config: DQNConfig, key: jax.Array, eps0: Any, params: Any,
+                max_episodes: int, snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> _Carry:
+    """A fresh learner at the start of its first episode. `eps0` is a `dqn.Hyper` or
+    the exploration rate of episode 0 (every other hyperparameter from `config`)."""
     k_env, k_agent, k_loop = jax.random.split(key, 3)
     agent = dqn.init(config, env.observation_size, env.num_actions, k_agent, eps0)
-    snap_at = jnp.asarray(snapshot_steps, jnp.int32).reshape(-1)
-    num_snaps = snap_at.shape[0]
-    carry = _Carry(
-        env_state=env.reset(k_env, params), agent=agent,
-        env_steps=jnp.zeros((), jnp.int32), episodes_done=jnp.zeros((), jnp.int32),
+    num_snaps = len(snapshot_steps)
+    zero = jnp.zeros((), jnp.int32)
+    return _Carry(
+        env_state=env.reset(k_env, params), agent=agent, loop_key=k_loop, tick=zero,
+        env_steps=zero, episodes_done=zero,
         lengths=jnp.zeros(max_episodes, jnp.int32),
         failed=jnp.zeros(max_episodes, jnp.float32),
         snapshots=jax.tree.map(lambda p: jnp.broadcast_to(p, (num_snaps,) + p.shape),
                                agent.params),
         last_loss=jnp.full((), jnp.nan, jnp.float32))
 
-    def body(c: _Carry, k: jax.Array) -> tuple[_Carry, None]:
+
+def train_segment(env: Any, config: DQNConfig, carry: _Carry, params: Any, num_steps: int,
+                  max_episodes: int, snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> _Carry:
+    """`num_steps` more control steps (masked no-ops once `max_episodes` episodes have
+    ended). Step t draws its randomness from `fold_in(loop_key, t)`, so a run split into
+    segments of any length gives the same result as one long scan."""
+    snap_at = jnp.asarray(snapshot_steps, jnp.int32).reshape(-1)
+
+    def body(c: _Carry, _: None) -> tuple[_Carry, None]:
+        k = jax.random.fold_in(c.loop_key, c.tick)
         # Freeze by selection once max_episodes have ended. The replay memory is exempt
         # (nothing reads it after that): under vmap a cond or select over it would copy
         # the whole memory every step, which made a 4-run batch about 7x slower.
         new = _train_step(env, config, params, snap_at, max_episodes, c, k)
         out = _where_tree(c.episodes_done < max_episodes, new, c)
-        return out.replace(agent=out.agent.replace(buffer=new.agent.buffer)), None
+        out = out.replace(agent=out.agent.replace(buffer=new.agent.buffer), tick=c.tick + 1)
+        return out, None
 
-    c, _ = jax.lax.scan(body, carry, jax.random.split(k_loop, num_steps))
+    return jax.lax.scan(body, carry, None, length=num_steps)[0]
+
+
+def train_result(carry: _Carry, snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> DQNRun:
+    """The `DQNRun` of a (possibly unfinished) training carry."""
+    c = carry
+    snap_at = jnp.asarray(snapshot_steps, jnp.int32).reshape(-1)
     reached = snap_at <= c.env_steps
     snapshots = jax.tree.map(
         lambda s, p: jnp.where(reached.reshape(reached.shape + (1,) * p.ndim), s, p[None]),
@@ -135,6 +155,19 @@ def train_dqn(env: Any, config: DQNConfig, key: jax.Array, eps0: Any, params: An
                   episodes_done=c.episodes_done, env_steps=c.env_steps,
                   updates=c.agent.updates, last_loss=c.last_loss, snapshots=snapshots,
                   snapshot_reached=reached, snapshot_steps=tuple(snapshot_steps))
+
+
+def train_dqn(env: Any, config: DQNConfig, key: jax.Array, eps0: Any, params: Any,
+              num_steps: int, max_episodes: int,
+              snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> DQNRun:
+    """Train a fresh DQN on `env` (with per-episode `params`, the same every episode)
+    for `num_steps` control steps or until `max_episodes` episodes have ended,
+    whichever comes first; later steps are masked no-ops. Jittable with everything but
+    `key`, `eps0` and `params` static; vmappable over `key` and `eps0` (a number or a
+    `dqn.Hyper`). The same as `train_start`, then `train_segment`s, then `train_result`."""
+    carry = train_start(env, config, key, eps0, params, max_episodes, snapshot_steps)
+    carry = train_segment(env, config, carry, params, num_steps, max_episodes, snapshot_steps)
+    return train_result(carry, snapshot_steps)
 
 
 @struct.dataclass

@@ -168,8 +168,9 @@ def test_epsilon_schedule_and_act():
         eps = jax.vmap(lambda e: dqn.epsilon(state.replace(episode=e), config))(episodes)
         act = jax.vmap(lambda k, s: dqn.act(config, s, obs, k), in_axes=(0, None))
         keys = jax.random.split(key, 400)
-        explore = act(keys, state.replace(eps0=jnp.float32(1.0)))  # eps 1: uniform
-        late = state.replace(eps0=jnp.float32(0.0), episode=jnp.int32(10**5))  # eps_min
+        explore = act(keys, state.replace(hyper=state.hyper.replace(eps0=jnp.float32(1.0))))  # eps 1: uniform
+        late = state.replace(hyper=state.hyper.replace(eps0=jnp.float32(0.0)),
+                             episode=jnp.int32(10**5))  # eps_min
         return eps, explore, act(keys, late), dqn.greedy(config, state.params, obs)
 
     eps, explore, exploit, greedy = run(jax.random.key(0))
@@ -282,3 +283,31 @@ def test_target_copy(small_update):
     copied = state.target_params
     state, _ = small_update(state)
     assert _same(state.target_params, copied) and not _same(state.params, copied)
+
+
+@pytest.mark.timeout(120)
+def test_segments_and_hyper_rows_give_the_same_run(capped):
+    """A run split into segments of another length, with its hyperparameters given as a
+    `Hyper` row of a vmapped batch (another row with another discount), is the same run."""
+    from mjxbal.dqn_loop import train_result, train_segment, train_start
+
+    _, alone = capped
+    snaps = (50, 200, 10**6)
+    hp = jax.vmap(lambda e, g: dqn.hyper(FAST, e, gamma=g))(jnp.array([0.2, 0.2]),
+                                                            jnp.array([FAST.gamma, 0.9]))
+    start = jax.vmap(functools.partial(train_start, ENV, FAST, params=ENV_PARAMS,
+                                       max_episodes=30, snapshot_steps=snaps))
+    seg = jax.jit(jax.vmap(functools.partial(train_segment, ENV, FAST, params=ENV_PARAMS,
+                                             num_steps=500, max_episodes=30,
+                                             snapshot_steps=snaps)))
+    key = jax.random.key(3)
+    carry = start(jnp.stack([key, key]), hp)
+    for _ in range(3):
+        carry = seg(carry)
+    runs = jax.vmap(functools.partial(train_result, snapshot_steps=snaps))(carry)
+    row = _row(runs, 0)
+    np.testing.assert_array_equal(row.episode_lengths, alone.episode_lengths)
+    for a, b in zip(jax.tree.leaves(row.online_params), jax.tree.leaves(alone.online_params),
+                    strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6)
+    assert not np.array_equal(runs.episode_lengths[0], runs.episode_lengths[1])

@@ -8,9 +8,10 @@ holds 1000 transitions, a target copy at an episode's end once 100 steps have pa
 since the last copy, and epsilon-greedy exploration decaying per episode.
 
 Nothing here branches in Python on a traced value, so a whole training run can be one
-`lax.scan`, jitted and vmapped over seeds and over the initial exploration rate `eps0`
-(which lives in the state, not in the static `DQNConfig`). It knows no robot: any
-observation vector and any number of discrete actions will do.
+`lax.scan`, jitted and vmapped over seeds and over the per-run hyperparameters of
+`Hyper` (eps0, discount, Bellman blend, double DQN, replay warm-up), which live in the
+state as arrays, not in the static `DQNConfig`: a study of many settings compiles once.
+It knows no robot: any observation vector and any number of discrete actions will do.
 """
 from __future__ import annotations
 
@@ -32,10 +33,12 @@ Params = Any
 class DQNConfig:
     """Static hyperparameters (hashable, so usable as a jit static argument).
 
-    Defaults are Algorithm 2's / the Keras recipe's. With `bellman_blend` 1 the target
-    is the standard DQN one. `double_dqn` evaluates the online net's argmax with the
-    target net. With `terminal_on_timeout` False a time-cap end bootstraps and only a
-    failure is terminal (the loop decides which flag it passes as `terminal`).
+    Defaults are Algorithm 2's / the Keras recipe's. `gamma`, `bellman_blend`,
+    `min_replay` and `double_dqn` are only the defaults of a run's `Hyper` (see
+    `hyper`), which is what training reads. With `bellman_blend` 1 the target is the
+    standard DQN one; `double_dqn` evaluates the online net's argmax with the target net.
+    With `terminal_on_timeout` False a time-cap end bootstraps and only a failure is
+    terminal (the loop decides which flag it passes as `terminal`).
     """
 
     hidden: tuple[int, ...] = (24, 12)
@@ -71,9 +74,34 @@ class QNetwork(nn.Module):
 
 
 @struct.dataclass
+class Hyper:
+    """Per-run hyperparameters as arrays, so that `vmap` gives each run its own."""
+
+    eps0: jax.Array           # exploration rate of episode 0
+    gamma: jax.Array          # discount
+    bellman_blend: jax.Array  # 1 = standard DQN target
+    double_dqn: jax.Array     # 1.0 = double-DQN target
+    min_replay: jax.Array     # transitions stored before the first gradient step (int32)
+
+
+def hyper(config: DQNConfig, eps0: Any = 1.0, **overrides: Any) -> Hyper:
+    """A `Hyper` with `config`'s defaults, `eps0`, and any field overridden."""
+    f = lambda x: jnp.asarray(x, jnp.float32)
+    values = {"eps0": f(eps0), "gamma": f(config.gamma),
+              "bellman_blend": f(config.bellman_blend),
+              "double_dqn": f(1.0 if config.double_dqn else 0.0),
+              "min_replay": jnp.asarray(config.min_replay, jnp.int32)}
+    for name, value in overrides.items():
+        if name not in values:
+            raise ValueError(f"unknown DQN hyperparameter {name!r}")
+        values[name] = jnp.asarray(value, values[name].dtype)
+    return Hyper(**values)
+
+
+@struct.dataclass
 class DQNState:
     """Everything a DQN learner carries: both nets, Adam's state, the replay memory,
-    the step counters and the per-run initial exploration rate `eps0`."""
+    the step counters and the run's hyperparameters."""
 
     params: Params
     target_params: Params
@@ -82,7 +110,8 @@ class DQNState:
     steps_since_copy: jax.Array  # env steps since the last target copy (int32)
     episode: jax.Array  # episodes ended so far (int32)
     updates: jax.Array  # gradient steps taken so far (int32)
-    eps0: jax.Array  # exploration rate of episode 0 (float32)
+    inserted: jax.Array  # transitions ever stored (int32); the ring's write position
+    hyper: Hyper
 
 
 def _num_actions(params: Params) -> int:
@@ -100,40 +129,55 @@ def _optimizer(config: DQNConfig) -> optax.GradientTransformation:
 def _transition(obs: Any, action: Any, reward: Any, next_obs: Any,
                 terminal: Any) -> dict[str, jax.Array]:
     """One replay row; all float32 so that brax flattens it without casts."""
-    f = lambda x: jnp.asarray(x, jnp.float32)  # noqa: E731
-    return dict(obs=f(obs), action=f(action), reward=f(reward), next_obs=f(next_obs),
-                terminal=f(terminal))
+    f = lambda x: jnp.asarray(x, jnp.float32)
+    return {"obs": f(obs), "action": f(action), "reward": f(reward), "next_obs": f(next_obs),
+            "terminal": f(terminal)}
 
 
 def _buffer(config: DQNConfig, obs_size: int) -> UniformSamplingQueue:
     """The replay memory's (stateless) operations; its state is `DQNState.buffer`.
 
-    brax's queue is a FIFO that, once full, rolls the whole memory by one row on every
-    insert, so an insert then costs O(buffer_size); under vmap its `lax.cond` becomes a
-    select and the roll is computed on every insert, full or not."""
+    brax's queue state, flattening and uniform sampling are used as they are. Its
+    insert is not: it is a FIFO that, once full, rolls the whole memory by one row, and
+    under vmap its `lax.cond` becomes a select, so the O(buffer_size) roll would run on
+    every insert. `_store` writes in place instead (a ring)."""
     z = np.zeros(obs_size, np.float32)
     dummy = _transition(z, 0.0, 0.0, z, 0.0)
     return UniformSamplingQueue(config.buffer_size, dummy, config.batch_size)
 
 
+def _store(buffer: UniformSamplingQueue, state: ReplayBufferState, inserted: jax.Array,
+           row: dict[str, jax.Array]) -> ReplayBufferState:
+    """Write one transition over the oldest slot of the ring, O(row); the valid rows are
+    then [0, insert_position), which brax's sampler draws from uniformly."""
+    flat = buffer._flatten_fn(jax.tree.map(lambda x: x[None], row))
+    size = state.data.shape[0]
+    data = jax.lax.dynamic_update_slice_in_dim(state.data, flat.astype(state.data.dtype),
+                                               inserted % size, axis=0)
+    return state.replace(data=data, insert_position=jnp.minimum(inserted + 1, size),
+                         sample_position=jnp.zeros_like(state.sample_position))
+
+
 def init(config: DQNConfig, obs_size: int, num_actions: int, key: jax.Array,
          eps0: Any) -> DQNState:
-    """A fresh learner: random online net, target = online, empty replay memory."""
+    """A fresh learner: random online net, target = online, empty replay memory.
+    `eps0` is a `Hyper`, or a number: the exploration rate of episode 0, with every
+    other hyperparameter from `config`."""
     k_net, k_buffer = jax.random.split(key)
     params = _network(config, num_actions).init(k_net, jnp.zeros(obs_size, jnp.float32))
     zero = jnp.zeros((), jnp.int32)
     return DQNState(params=params, target_params=params,
                     opt_state=_optimizer(config).init(params),
                     buffer=_buffer(config, obs_size).init(k_buffer),
-                    steps_since_copy=zero, episode=zero, updates=zero,
-                    eps0=jnp.asarray(eps0, jnp.float32))
+                    steps_since_copy=zero, episode=zero, updates=zero, inserted=zero,
+                    hyper=eps0 if isinstance(eps0, Hyper) else hyper(config, eps0))
 
 
 def epsilon(state: DQNState, config: DQNConfig) -> jax.Array:
     """This episode's exploration rate, eps_min + (eps0 - eps_min) exp(-decay episode)
     (Algorithm 2; episode 0 explores at eps0)."""
     decay = jnp.exp(-config.eps_decay * state.episode.astype(jnp.float32))
-    return config.eps_min + (state.eps0 - config.eps_min) * decay
+    return config.eps_min + (state.hyper.eps0 - config.eps_min) * decay
 
 
 def q_values(config: DQNConfig, params: Params, obs: jax.Array) -> jax.Array:
@@ -156,20 +200,20 @@ def act(config: DQNConfig, state: DQNState, obs: jax.Array, key: jax.Array) -> j
 
 
 def loss_fn(config: DQNConfig, params: Params, target_params: Params,
-            batch: dict[str, jax.Array]) -> jax.Array:
+            batch: dict[str, jax.Array], hp: Hyper | None = None) -> jax.Array:
     """Mean Huber loss between Q(s, a) and the blended, gradient-free target
     (1 - blend) Q(s, a) + blend (r + gamma (1 - terminal) Q_target(s', a*)), where a*
-    is the target net's argmax, or the online net's with `double_dqn`."""
+    is the target net's argmax, or the online net's with `double_dqn` (from `hp`, a
+    run's `Hyper`; `config`'s defaults without one)."""
+    hp = hyper(config) if hp is None else hp
     action = batch["action"].astype(jnp.int32)[:, None]
     q_taken = jnp.take_along_axis(q_values(config, params, batch["obs"]), action, 1)[:, 0]
     q_next = q_values(config, target_params, batch["next_obs"])
-    if config.double_dqn:
-        best = greedy(config, params, batch["next_obs"])[:, None]
-        next_value = jnp.take_along_axis(q_next, best, 1)[:, 0]
-    else:
-        next_value = q_next.max(-1)
-    bellman = batch["reward"] + config.gamma * (1.0 - batch["terminal"]) * next_value
-    target = (1.0 - config.bellman_blend) * q_taken + config.bellman_blend * bellman
+    best = greedy(config, params, batch["next_obs"])[:, None]
+    next_value = jnp.where(hp.double_dqn > 0, jnp.take_along_axis(q_next, best, 1)[:, 0],
+                           q_next.max(-1))
+    bellman = batch["reward"] + hp.gamma * (1.0 - batch["terminal"]) * next_value
+    target = (1.0 - hp.bellman_blend) * q_taken + hp.bellman_blend * bellman
     target = jax.lax.stop_gradient(target)
     return optax.losses.huber_loss(q_taken, target, delta=config.huber_delta).mean()
 
@@ -181,7 +225,7 @@ def _train_step(config: DQNConfig, buffer: UniformSamplingQueue, state: DQNState
     vmap) does not carry the replay data."""
     buffer_state, batch = buffer.sample_internal(state.buffer)
     loss, grads = jax.value_and_grad(
-        lambda p: loss_fn(config, p, state.target_params, batch))(state.params)
+        lambda p: loss_fn(config, p, state.target_params, batch, state.hyper))(state.params)
     updates, opt_state = _optimizer(config).update(grads, state.opt_state, state.params)
     return (optax.apply_updates(state.params, updates), opt_state, buffer_state.key), loss
 
@@ -199,17 +243,15 @@ def update(config: DQNConfig, state: DQNState, obs: jax.Array, action: jax.Array
     time-cap end may bootstrap. Returns the new state and the loss (NaN without a step).
     """
     buffer = _buffer(config, obs.shape[-1])
-    row = jax.tree.map(lambda x: x[None], _transition(obs, action, reward, next_obs,
-                                                      terminal))
-    # insert_internal, not insert: the public one updates a Python-side size counter,
-    # which means nothing under jit and vmap.
-    buffer_state = buffer.insert_internal(state.buffer, row)
+    row = _transition(obs, action, reward, next_obs, terminal)
+    buffer_state = _store(buffer, state.buffer, state.inserted, row)
     steps = state.steps_since_copy + 1
     done = jnp.asarray(done) > 0
-    ready = buffer.size(buffer_state) >= config.min_replay
+    ready = buffer.size(buffer_state) >= state.hyper.min_replay
     train_now = ready & ((steps % config.train_every == 0) | done)
-    state = state.replace(buffer=buffer_state, steps_since_copy=steps)
-    skip = lambda: ((state.params, state.opt_state, buffer_state.key),  # noqa: E731
+    state = state.replace(buffer=buffer_state, steps_since_copy=steps,
+                          inserted=state.inserted + 1)
+    skip = lambda: ((state.params, state.opt_state, buffer_state.key),
                     jnp.full((), jnp.nan, jnp.float32))
     (params, opt_state, buffer_key), loss = jax.lax.cond(
         train_now, lambda: _train_step(config, buffer, state), skip)
