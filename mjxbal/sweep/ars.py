@@ -27,6 +27,7 @@ from mjxbal.batching import chunked_vmap
 from mjxbal.envs.ars import SOLE_GEOMS
 from mjxbal.envs.base import PushParams
 from mjxbal.sweep import capture, grid
+from mjxbal.sweep.work import Progress, pad_rows, split_blocks, timed_compile
 
 CONTROLLERS = ("baseline", "ars")
 LABELS = {"baseline": "lower body only (arms held)", "ars": "with ARS (Q-learning)"}
@@ -93,42 +94,6 @@ def discretiser(env, bins: int) -> Discretiser:
     return Discretiser.make(-scale, scale, bins)
 
 
-def _timed_compile(fn, *args):
-    t0 = time.perf_counter()
-    compiled = jax.jit(fn).lower(*args).compile()
-    return compiled, time.perf_counter() - t0
-
-
-class Progress:
-    """Per-piece progress lines with env steps/s and an ETA, timing kept outside jit."""
-
-    def __init__(self, log: Callable[[str], None], what: str, total: int, steps_each: int):
-        self.log, self.what, self.total, self.steps_each = log, what, total, steps_each
-        self.done = 0
-        self.seconds = 0.0
-
-    def tick(self, seconds: float, index: int) -> None:
-        self.done += 1
-        self.seconds += seconds
-        rate = self.done * self.steps_each / max(self.seconds, 1e-9)
-        eta = (self.total - index - 1) * self.seconds / self.done
-        self.log(f"{self.what} {index + 1}/{self.total}: {rate:,.0f} env steps/s, ETA {eta:.0f} s")
-
-
-def _blocks(n: int, chunk: int) -> list[tuple[int, int]]:
-    """Split n rows into equal blocks of at most `chunk` (the last may be shorter)."""
-    n_blocks = -(-n // chunk)
-    size = -(-n // n_blocks)
-    return [(i, min(i + size, n)) for i in range(0, n, size)]
-
-
-def _pad_rows(tree, size: int):
-    n = jax.tree.leaves(tree)[0].shape[0]
-    if n == size:
-        return tree
-    return jax.tree.map(lambda x: jnp.concatenate([x, jnp.repeat(x[-1:], size - n, 0)]), tree)
-
-
 def run(settings: SweepSettings, out_dir: str, resume: bool = False,
         log: Callable[[str], None] = print) -> SweepResult:
     """Train and evaluate both controllers on the whole grid. Every piece of work is a
@@ -158,7 +123,7 @@ def run(settings: SweepSettings, out_dir: str, resume: bool = False,
     train_env_steps = 0
     train_episodes = 0
     # shared: both controllers of a block run as one batch of 2 x block rows
-    blocks = _blocks(n_cells, max(1, s.chunk // 2) if s.policy == "shared" else s.chunk)
+    blocks = split_blocks(n_cells, max(1, s.chunk // 2) if s.policy == "shared" else s.chunk)
     block_size = blocks[0][1] - blocks[0][0]
 
     def one_episode(q, use_q, push, key):
@@ -174,7 +139,7 @@ def run(settings: SweepSettings, out_dir: str, resume: bool = False,
         log(f"compiling shared Q-learning ({s.envs} envs, {s.episodes} segments of "
             f"{env.max_steps} steps) ...")
         carry = jax.jit(init)(k_init)
-        segment_c, c = _timed_compile(segment, carry, k_loop)
+        segment_c, c = timed_compile(segment, carry, k_loop)
         compile_s += c
         first = ckpt.get("train_segments", 0)
         if first:
@@ -233,10 +198,10 @@ def run(settings: SweepSettings, out_dir: str, resume: bool = False,
     what = "evaluation" if s.policy == "shared" else "per-push training + evaluation"
     log(f"compiling {what} ({len(blocks)} blocks of {block_size} pushes"
         f"{f', sharded over {n_dev} devices' if n_dev > 1 else ''}) ...")
-    pad = lambda lo, hi: (_pad_rows(jax.tree.map(lambda x: x[lo:hi], cells), block_size),  # noqa: E731
-                          _pad_rows(cell_keys[lo:hi], block_size),
-                          _pad_rows(train_keys[lo:hi], block_size))
-    eval_c, c = _timed_compile(evaluate_block, *lead, *pad(*blocks[0]))
+    pad = lambda lo, hi: (pad_rows(jax.tree.map(lambda x: x[lo:hi], cells), block_size),  # noqa: E731
+                          pad_rows(cell_keys[lo:hi], block_size),
+                          pad_rows(train_keys[lo:hi], block_size))
+    eval_c, c = timed_compile(evaluate_block, *lead, *pad(*blocks[0]))
     compile_s += c
     steps_each = block_size * env.max_steps * (2 + (s.episodes if s.policy == "per-push" else 0))
     progress = Progress(log, "push block", len(blocks), steps_each)

@@ -12,6 +12,10 @@ from typing import Sequence
 from mjxbal.envs import ROBOTS
 from mjxbal.sweep import ars as ars_sweep
 
+# Per-robot defaults of the flags whose sensible size differs between robots.
+ROBOT_DEFAULTS = {"ars": {"resolution": 1.0, "max_impulse": 50.0, "episodes": 4},
+                  "nao": {"resolution": 0.1, "max_impulse": 3.0, "episodes": 100}}
+
 
 class UsageError(Exception):
     """Bad input: reported as one line, exit code 2."""
@@ -32,10 +36,14 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--robot", default="ars", help=f"one of: {', '.join(ROBOTS)}")
     p.add_argument("--directions", type=int, default=d.directions,
                    help="push directions, evenly spaced (default 12: every 30 deg)")
-    p.add_argument("--resolution", type=float, default=d.resolution, help="impulse step, N·s")
-    p.add_argument("--max-impulse", type=float, default=d.max_impulse, help="largest impulse tried, N·s")
-    p.add_argument("--episodes", type=int, default=d.episodes,
-                   help="training episodes per env (shared) or per push cell (per-push)")
+    p.add_argument("--resolution", type=float, default=None,
+                   help="impulse step, N·s (default ars 1.0, nao 0.1)")
+    p.add_argument("--max-impulse", type=float, default=None,
+                   help="largest impulse tried, N·s (default ars 50, nao 3)")
+    p.add_argument("--episodes", type=int, default=None,
+                   help="ars: training episodes per env (shared) or per push cell (per-push), "
+                        "default 4; nao: DQN training episodes per seed, default 100")
+    p.add_argument("--seeds", type=int, default=8, help="nao: DQN runs trained (default 8)")
     p.add_argument("--envs", type=int, default=d.envs, help="parallel envs of the shared protocol")
     p.add_argument("--bins", type=int, default=None,
                    help="discretiser cells per feature (default 5 for shared, 3 for per-push, "
@@ -56,7 +64,9 @@ def parser() -> argparse.ArgumentParser:
 def validate(args: argparse.Namespace) -> None:
     if args.robot not in ROBOTS:
         raise UsageError(f"unknown robot {args.robot!r}; known: {', '.join(ROBOTS)}")
-    for name in ("directions", "episodes", "envs", "bins", "chunk"):
+    if args.robot not in ROBOT_DEFAULTS:
+        raise UsageError(f"robot {args.robot!r} has no sweep yet")
+    for name in ("directions", "episodes", "envs", "bins", "chunk", "seeds"):
         if getattr(args, name) < 1:
             raise UsageError(f"--{name} must be a positive integer, got {getattr(args, name)}")
     if args.devices < 0:
@@ -66,7 +76,7 @@ def validate(args: argparse.Namespace) -> None:
     if not args.max_impulse >= args.resolution:
         raise UsageError(f"--max-impulse ({args.max_impulse}) must be at least "
                          f"--resolution ({args.resolution})")
-    need = ars_sweep.table_bytes(settings_from(args))
+    need = ars_sweep.table_bytes(settings_from(args)) if args.robot == "ars" else 0
     if need > ars_sweep.MAX_TABLE_BYTES:
         raise UsageError(f"--bins {args.bins} with --policy {args.policy} needs "
                          f"{need / 2**30:.1f} GiB of Q-tables (limit "
@@ -108,6 +118,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.out = os.path.join("results", args.robot)
     if args.bins is None:
         args.bins = 5 if args.policy == "shared" else 3
+    defaults = ROBOT_DEFAULTS.get(args.robot, ROBOT_DEFAULTS["ars"])
+    for name, value in defaults.items():
+        if getattr(args, name) is None:
+            setattr(args, name, value)
     try:
         validate(args)
     except UsageError as e:
@@ -131,6 +145,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{p.prog}: error: --devices {args.devices} but JAX sees {len(jax.devices())}",
               file=sys.stderr)
         return 2
+    if args.robot == "nao":
+        from mjxbal.sweep import nao_report
+        return nao_report.main(args, log, t0, versions())
     try:
         result = ars_sweep.run(settings, args.out, args.resume, log)
     except SettingsMismatch as e:

@@ -1,0 +1,2 @@
+"""Experiments that reproduce (or refute) each paper's figures: `python -m
+mjxbal.experiments ROBOT`."""

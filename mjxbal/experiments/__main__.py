@@ -1,0 +1,5 @@
+import sys
+
+from mjxbal.experiments.cli import main
+
+sys.exit(main())

@@ -1,0 +1,39 @@
+"""The `nao` sweep end to end on a tiny grid, and the experiments CLI's bad input."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+@pytest.mark.timeout(480)
+def test_tiny_nao_sweep_writes_three_controllers(tmp_path, python):
+    out = tmp_path / "nao"
+    r = subprocess.run([python, "-m", "mjxbal.sweep", "--robot", "nao", "--directions", "2",
+                        "--resolution", "0.5", "--max-impulse", "1.0", "--seeds", "2",
+                        "--episodes", "3", "--out", str(out)],
+                       capture_output=True, text=True, timeout=450, check=False)
+    assert r.returncode == 0, r.stderr[-3000:]
+    payload = json.loads((out / "sweep.json").read_text())
+    assert payload["robot"] == "nao" and len(payload["rows"]) == 2
+    for row in payload["rows"]:
+        for name in ("arms_still_impulse", "adhoc_impulse", "dqn_impulse"):
+            assert row[name] in (0.0, 0.5, 1.0)
+    meta = payload["meta"]
+    assert meta["dqn_train_episodes_per_seed"] == [3, 3]
+    assert len(meta["dqn_impulse_per_seed"]) == 2 and meta["physics_steps"] > 0
+    assert (out / "polar.png").stat().st_size > 0 and (out / "sweep.csv").exists()
+    # Sideways the two feet hold the robot up better than forward or back (the sole is
+    # rounded only front to back): the 90-degree push is survived at least as far.
+    assert payload["rows"][1]["arms_still_impulse"] >= payload["rows"][0]["arms_still_impulse"]
+
+
+@pytest.mark.timeout(60)
+@pytest.mark.parametrize("args", [["nosuchbot"], ["nao", "--seeds", "0"],
+                                  ["nao", "--parts", "paper,nonsense"],
+                                  ["nao", "--episodes", "x"]])
+def test_experiments_bad_input_is_one_line_and_exit_2(args, python):
+    r = subprocess.run([python, "-m", "mjxbal.experiments", *args], capture_output=True,
+                       text=True, timeout=60, check=False)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
