@@ -10,8 +10,9 @@
   ankle pitch/roll.  Axes: x forward, y left, z up.
 
   Speed choices (MJX on CPU): collisions only between the floor and geoms of class
-  "contact": four spheres per sole, and the bodies whose floor contact means a failed
-  trial (hands, knees, trunk, head).  Every other geom is visual only.  Robot geoms never
+  "contact": four spheres per sole.  The bodies whose floor contact means a failed trial
+  (hands, knees, trunk, head; class "touch") are checked by their height above the floor,
+  without collision.  Every other geom is visual only.  Robot geoms never
   collide with each other (contype 2 / conaffinity 0 against the floor's 1 / 2).
 -->
 <mujoco model="ars_humanoid">
@@ -28,6 +29,11 @@
     <default class="contact">
       <geom contype="2" conaffinity="0" condim="3" friction="1.0 0.005 0.0001" mass="0" rgba="0.3 0.3 0.8 1"/>
     </default>
+    <!-- bodies whose floor touch ends a trial: tested kinematically (envs/base.floor_gap),
+         so they need no collision and add no constraint rows -->
+    <default class="touch">
+      <geom contype="0" conaffinity="0" mass="0" rgba="0.5 0.5 0.9 1"/>
+    </default>
   </default>
 
   <worldbody>
@@ -38,8 +44,8 @@
     <body name="trunk" pos="0 0 0.94">
       <freejoint name="root"/>
       <geom name="pelvis" type="capsule" fromto="0 -0.09 0 0 0.09 0" size="0.10" mass="12.0"/>
-      <geom name="torso" class="contact" type="capsule" fromto="0 0 0.08 0 0 0.42" size="0.13" mass="23.6"/>
-      <geom name="head" class="contact" type="sphere" pos="0 0 0.69" size="0.11" mass="5.0"/>
+      <geom name="torso" class="touch" type="capsule" fromto="0 0 0.08 0 0 0.42" size="0.13" mass="23.6"/>
+      <geom name="head" class="touch" type="sphere" pos="0 0 0.69" size="0.11" mass="5.0"/>
       <site name="push" pos="0 0 0.30" size="0.02"/>
 
       <!-- arms: upper arm 1.96 kg + rigid forearm and hand 1.54 kg; shoulders 0.50 m above the pelvis -->
@@ -48,14 +54,14 @@
         <joint name="left_shoulder_roll" axis="1 0 0" range="-0.3 3.0"/>
         <geom name="left_upper_arm" type="capsule" fromto="0 0 0 0 0 -0.30" size="0.045" mass="1.96"/>
         <geom name="left_forearm" type="capsule" fromto="0 0 -0.30 0 0 -0.56" size="0.035" mass="1.14"/>
-        <geom name="left_hand" class="contact" type="sphere" pos="0 0 -0.64" size="0.045" mass="0.40"/>
+        <geom name="left_hand" class="touch" type="sphere" pos="0 0 -0.64" size="0.045" mass="0.40"/>
       </body>
       <body name="right_arm" pos="0 -0.19 0.505">
         <joint name="right_shoulder_pitch" axis="0 1 0" range="-3.0 1.0"/>
         <joint name="right_shoulder_roll" axis="1 0 0" range="-3.0 0.3"/>
         <geom name="right_upper_arm" type="capsule" fromto="0 0 0 0 0 -0.30" size="0.045" mass="1.96"/>
         <geom name="right_forearm" type="capsule" fromto="0 0 -0.30 0 0 -0.56" size="0.035" mass="1.14"/>
-        <geom name="right_hand" class="contact" type="sphere" pos="0 0 -0.64" size="0.045" mass="0.40"/>
+        <geom name="right_hand" class="touch" type="sphere" pos="0 0 -0.64" size="0.045" mass="0.40"/>
       </body>
 
       <!-- legs: thigh 7.0 kg (0.43 m), shank 3.29 kg (0.425 m), foot 1.05 kg; ankle 0.08 m above the sole -->
@@ -65,7 +71,7 @@
         <geom name="left_thigh" type="capsule" fromto="0 0 0 0 0 -0.43" size="0.07" mass="7.0"/>
         <body name="left_shank" pos="0 0 -0.43">
           <joint name="left_knee" axis="0 1 0" range="-0.05 2.4"/>
-          <geom name="left_knee" class="contact" type="sphere" pos="0.04 0 0" size="0.055"/>
+          <geom name="left_knee" class="touch" type="sphere" pos="0.04 0 0" size="0.055"/>
           <geom name="left_shank" type="capsule" fromto="0 0 0 0 0 -0.425" size="0.05" mass="3.29"/>
           <body name="left_foot" pos="0 0 -0.425">
             <joint name="left_ankle_pitch" axis="0 1 0" range="-0.8 0.6"/>
@@ -84,7 +90,7 @@
         <geom name="right_thigh" type="capsule" fromto="0 0 0 0 0 -0.43" size="0.07" mass="7.0"/>
         <body name="right_shank" pos="0 0 -0.43">
           <joint name="right_knee" axis="0 1 0" range="-0.05 2.4"/>
-          <geom name="right_knee" class="contact" type="sphere" pos="0.04 0 0" size="0.055"/>
+          <geom name="right_knee" class="touch" type="sphere" pos="0.04 0 0" size="0.055"/>
           <geom name="right_shank" type="capsule" fromto="0 0 0 0 0 -0.425" size="0.05" mass="3.29"/>
           <body name="right_foot" pos="0 0 -0.425">
             <joint name="right_ankle_pitch" axis="0 1 0" range="-0.8 0.6"/>

@@ -1,9 +1,10 @@
 """`python -m mjxbal.bench [--robot ars] [--sizes 64,256,...] [--json PATH] [--plot PATH]`
 
-For each batch size: physics steps per second of mjxbal's jitted Q-learning training
-loop (env step with its leg controller, push, features, rewards, the agent's act and
-update), of native MuJoCo on the same MJCF, their ratio, the loop's first-call compile
-time, and the process's peak memory so far. Timings live here, never in tests.
+For each batch size: physics steps per second of mjxbal's jitted training loop for the
+robot (ars: Q-learning with the env's leg controller, push, features, rewards, act and
+update; nao: DQN runs, each with its env, replay memory and gradient steps), of native
+MuJoCo on the same MJCF, their ratio, the loop's first-call compile time, and the
+process's peak memory so far. Timings live here, never in tests.
 """
 from __future__ import annotations
 
@@ -35,6 +36,23 @@ def control_steps_for(batch: int) -> int:
     return max(5, min(50, 40_000 // batch))
 
 
+def _dqn_loop(env, batch: int, n_control: int, chunk: int):
+    """`batch` independent DQN runs (one env each, the paper's recipe) for `n_control`
+    control steps, vmapped in chunks: the nao training loop of the experiments."""
+    import jax
+    import jax.numpy as jnp
+
+    from mjxbal import dqn_loop
+    from mjxbal.agents.dqn import DQNConfig
+    from mjxbal.batching import chunked_vmap
+    from mjxbal.envs.base import PushParams
+
+    one = partial(dqn_loop.train_dqn, env, DQNConfig(), params=PushParams.make(),
+                  num_steps=n_control, max_episodes=10_000)
+    runs = chunked_vmap(lambda k, e: one(k, e).env_steps, chunk)
+    return lambda key: runs(jax.random.split(key, batch), jnp.ones(batch))
+
+
 def bench_size(robot: str, batch: int, chunk: int) -> dict:
     import jax
 
@@ -43,13 +61,14 @@ def bench_size(robot: str, batch: int, chunk: int) -> dict:
     from mjxbal.sweep.ars import discretiser, random_push
 
     env = envs.make(robot)
-    disc = discretiser(env, 5)
     n_control = control_steps_for(batch)
-
-    train = partial(loops.train_q, env, disc, loops.QLearningConfig(),
-                    params_fn=random_push(40.0),
-                    num_envs=batch, num_steps=n_control, chunk_size=chunk,
-                    q_init=env.config.reward_fail)
+    if robot == "nao":
+        train = _dqn_loop(env, batch, n_control, chunk)
+    else:
+        train = partial(loops.train_q, env, discretiser(env, 5), loops.QLearningConfig(),
+                        params_fn=random_push(40.0),
+                        num_envs=batch, num_steps=n_control, chunk_size=chunk,
+                        q_init=env.config.reward_fail)
     key = jax.random.PRNGKey(0)
     t0 = time.perf_counter()
     compiled = jax.jit(train).lower(key).compile()

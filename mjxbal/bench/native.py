@@ -1,8 +1,9 @@
 """Native MuJoCo stepping of many worlds with `mujoco.batch.Batch`, the speed baseline.
 
 The worlds run the same MJCF, timestep and substeps as the MJX env, standing under a
-joint-space PD hold computed in numpy once per control step (so that contacts and
-constraint counts match a standing robot), with the push pulse off.
+joint-space PD hold computed in numpy once per control step, or with position servos
+holding the start pose (so that contacts and constraint counts match a standing robot),
+with the push pulse off.
 """
 from __future__ import annotations
 
@@ -27,9 +28,13 @@ def steps_per_second(model: mujoco.MjModel, nsim: int, n_control: int, n_substep
     q0 = model.qpos0[qadr]
     lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
     kp, kd = 400.0, 40.0
+    # Position servos (affine bias) hold their joint's start angle by themselves;
+    # torque motors get the PD hold.
+    servo = model.actuator_biastype == mujoco.mjtBias.mjBIAS_AFFINE
     t0 = time.perf_counter()
     for _ in range(n_control):
-        ctrl[:] = np.clip(-kp * (qpos[:, qadr] - q0) - kd * qvel[:, vadr], lo, hi)
+        torque = -kp * (qpos[:, qadr] - q0) - kd * qvel[:, vadr]
+        ctrl[:] = np.clip(np.where(servo, q0, torque), lo, hi)
         b.step(nstep=n_substeps)
     seconds = time.perf_counter() - t0
     return nsim * n_control * n_substeps / seconds, seconds

@@ -92,7 +92,10 @@ class ArsEnv:
         body = lambda n: m.body(n).id  # noqa: E731
         self.trunk = body("trunk")
         self.feet = np.array([body("left_foot"), body("right_foot")])
-        self.forbidden_geoms = jnp.array([m.geom(g).id for g in FORBIDDEN_FLOOR_GEOMS])
+        forbidden = [m.geom(g).id for g in FORBIDDEN_FLOOR_GEOMS]
+        self.forbidden_geoms = jnp.array(forbidden)
+        self._forbidden_type = jnp.asarray(m.geom_type[forbidden])
+        self._forbidden_size = jnp.asarray(m.geom_size[forbidden], jnp.float32)
         self.body_mass = jnp.asarray(m.body_mass, jnp.float32)
         self.body_rootid = jnp.asarray(m.body_rootid)
 
@@ -188,7 +191,9 @@ class ArsEnv:
         finite = base.is_finite(data)
         obs = jnp.where(finite, obs, 0.0)
         in_range = ((obs >= self.feature_low) & (obs <= self.feature_high)).all()
-        contact = base.floor_contacts(data, self.forbidden_geoms).max()
+        gap = base.floor_gap(data, self.forbidden_geoms, self._forbidden_type,
+                             self._forbidden_size)
+        contact = (gap <= 0.0).any().astype(jnp.float32)
         failed_now = (~in_range) | (contact > 0) | (~finite)
 
         c = self.config

@@ -1,5 +1,5 @@
 """Pieces every mjxbal robot shares: the env State, model loading, substepping,
-the impulse pulse, centre-of-mass kinematics and floor-contact queries.
+the impulse pulse, centre-of-mass kinematics and floor-touch queries.
 
 Everything here is a pure function of arrays (no hidden state), so an env built from
 it can be jitted, vmapped over its params and scanned over time.
@@ -129,14 +129,16 @@ def tilt_angles(xmat: jax.Array) -> jax.Array:
     return jnp.stack([jnp.arctan2(z[0], z[2]), jnp.arctan2(z[1], z[2])])
 
 
-def floor_contacts(data: mjx.Data, geom_ids: jax.Array) -> jax.Array:
-    """For each geom in `geom_ids`, 1.0 when it is in contact (penetrating or touching)
-    with any other geom; MJX's contact list is static, so this is a masked reduction."""
-    contact = data._impl.contact
-    touching = contact.dist <= 0.0
-    hit1 = (contact.geom[:, 0][None, :] == geom_ids[:, None]) & touching[None, :]
-    hit2 = (contact.geom[:, 1][None, :] == geom_ids[:, None]) & touching[None, :]
-    return (hit1 | hit2).any(axis=1).astype(jnp.float32)
+def floor_gap(data: mjx.Data, geom_ids: jax.Array, geom_type: jax.Array,
+              geom_size: jax.Array) -> jax.Array:
+    """Height (n,) of the lowest point of each sphere or capsule above the floor plane
+    z = 0; <= 0 means it touches the floor. The same test as a floor contact's distance,
+    done kinematically, so that a geom whose touch only ends the episode needs no
+    collision (and no constraint rows in the solver)."""
+    radius = geom_size[:, 0]
+    half = jnp.where(geom_type == int(mujoco.mjtGeom.mjGEOM_CAPSULE), geom_size[:, 1], 0.0)
+    axis_z = data.geom_xmat[geom_ids][:, 2, 2]
+    return data.geom_xpos[geom_ids][:, 2] - jnp.abs(axis_z) * half - radius
 
 
 def is_finite(data: mjx.Data) -> jax.Array:

@@ -165,6 +165,7 @@ def write(result: dict[str, Any], out_dir: str, timings: dict[str, float]) -> di
             rows = _rows(g.labels, "eps0=1.0")
             steps = g.runs.snapshot_steps
             reached = np.asarray(g.runs.snapshot_reached)[rows]
+            rows = np.arange(len(rows))  # snapshot traces hold the eps0 = 1 rows only
             fig, axes = plt.subplots(len(steps), 1, figsize=(8, 2.2 * len(steps)), sharex=True)
             payload["snapshots"] = {}
             for k, (ax, n) in enumerate(zip(np.atleast_1d(axes), steps, strict=True)):

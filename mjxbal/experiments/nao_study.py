@@ -57,7 +57,7 @@ class Group:
     labels: list[str]
     runs: Any                 # batched dqn_loop.DQNRun
     greedy: Any               # batched GreedyTrace, (rows, starts, ...) from the target nets
-    snapshots: Any | None     # greedy traces of the snapshot nets, (rows, K, starts, ...)
+    snapshots: Any | None     # greedy traces of the snapshot nets, (picked rows, K, starts, ...)
     seconds: float
 
 
@@ -96,19 +96,23 @@ def _greedy(env: Any, config: DQNConfig, params: Any, key: jax.Array, s: StudySe
 
 def run_group(env: Any, config: DQNConfig, hypers: Any, labels: list[str], key: jax.Array,
               s: StudySettings, log: Callable[[str], None], what: str,
-              with_snapshots: bool = False) -> Group:
+              snapshot_label: str | None = None) -> Group:
+    """Train a group, then roll out greedily its final nets and, for the rows labelled
+    `snapshot_label`, the nets saved during training (Figure 8)."""
     k_train, k_eval = jax.random.split(key)
     runs, seconds = _train_group(env, config, hypers, labels, k_train, s, log, what)
     rows, k = len(labels), len(runs.snapshot_steps)
     nets = runs.target_params
-    if with_snapshots:  # final and snapshot nets in one batch: one compiled rollout
-        flat = jax.tree.map(lambda x: x.reshape((-1,) + x.shape[2:]), runs.snapshots)
+    picked = np.array([i for i, lab in enumerate(labels) if lab == snapshot_label])
+    if picked.size:  # final and snapshot nets in one batch: one compiled rollout
+        flat = jax.tree.map(lambda x: x[picked].reshape((-1,) + x.shape[2:]), runs.snapshots)
         nets = jax.tree.map(lambda a, b: jnp.concatenate([a, b]), nets, flat)
+    log(f"{what}: greedy rollouts of {jax.tree.leaves(nets)[0].shape[0]} nets ...")
     traces = _greedy(env, config, nets, k_eval, s)
     greedy = jax.tree.map(lambda x: x[:rows], traces)
     snaps = None
-    if with_snapshots:
-        snaps = jax.tree.map(lambda x: x[rows:].reshape((rows, k) + x.shape[1:]), traces)
+    if picked.size:
+        snaps = jax.tree.map(lambda x: x[rows:].reshape((picked.size, k) + x.shape[1:]), traces)
     return Group(env=env, labels=labels, runs=runs, greedy=greedy, snapshots=snaps,
                  seconds=seconds)
 
@@ -169,7 +173,8 @@ def run(s: StudySettings, log: Callable[[str], None] = print) -> dict[str, Any]:
         hp = [dqn.hyper(config, **v) for _, v in rows for _ in range(s.seeds)]
         hypers = jax.tree.map(lambda *x: jnp.stack(x), *hp)
         out["main"] = run_group(base_env, config, hypers, labels, k_paper, s, log,
-                                "DQN (default sole)", with_snapshots="paper" in s.parts)
+                                "DQN (default sole)",
+                                snapshot_label="eps0=1.0" if "paper" in s.parts else None)
     if "variants" in s.parts:
         env = envs.make("nao", reward_gyro=GYRO_SHAPING)
         hp = jax.tree.map(lambda *x: jnp.stack(x), *[dqn.hyper(config, 1.0)] * s.seeds)
