@@ -10,7 +10,7 @@ import pytest
 def test_tiny_nao_sweep_writes_three_controllers(tmp_path, python):
     out = tmp_path / "nao"
     r = subprocess.run([python, "-m", "mjxbal.sweep", "--robot", "nao", "--directions", "2",
-                        "--resolution", "0.5", "--max-impulse", "1.0", "--seeds", "2",
+                        "--resolution", "0.1", "--max-impulse", "0.2", "--seeds", "2",
                         "--episodes", "3", "--out", str(out)],
                        capture_output=True, text=True, timeout=450, check=False)
     assert r.returncode == 0, r.stderr[-3000:]
@@ -18,14 +18,16 @@ def test_tiny_nao_sweep_writes_three_controllers(tmp_path, python):
     assert payload["robot"] == "nao" and len(payload["rows"]) == 2
     for row in payload["rows"]:
         for name in ("arms_still_impulse", "adhoc_impulse", "dqn_impulse"):
-            assert row[name] in (0.0, 0.5, 1.0)
+            assert row[name] in (0.0, 0.1, 0.2)
     meta = payload["meta"]
     assert meta["dqn_train_episodes_per_seed"] == [3, 3]
     assert len(meta["dqn_impulse_per_seed"]) == 2 and meta["physics_steps"] > 0
     assert (out / "polar.png").stat().st_size > 0 and (out / "sweep.csv").exists()
-    # Sideways the two feet hold the robot up better than forward or back (the sole is
-    # rounded only front to back): the 90-degree push is survived at least as far.
-    assert payload["rows"][1]["arms_still_impulse"] >= payload["rows"][0]["arms_still_impulse"]
+    # The default sole is flat ahead of its peak and sharply curved behind it: a small
+    # push forward (0 deg) rolls the robot onto the side where it rests, arms still; the
+    # same push backward (180 deg) tips it over.
+    forward, backward = (row["arms_still_impulse"] for row in payload["rows"])
+    assert forward > 0.0 and backward == 0.0
 
 
 @pytest.mark.timeout(60)
