@@ -61,8 +61,11 @@ class Group:
     seconds: float
 
 
-def _train_group(env: Any, config: DQNConfig, hypers: Any, labels: list[str], key: jax.Array,
-                 s: StudySettings, log: Callable[[str], None], what: str) -> Any:
+def train_group(env: Any, config: DQNConfig, hypers: Any, labels: list[str], key: jax.Array,
+                s: StudySettings, log: Callable[[str], None], what: str) -> tuple[Any, float]:
+    """Train one run per row of `hypers` (keys split from `key`) in segments of
+    `s.segment` steps until every run has `s.episodes` episodes (or `s.max_steps`);
+    returns the batched `DQNRun` and the seconds spent after compiling."""
     rows = len(labels)
     params = PushParams.make()
     start = jax.jit(jax.vmap(partial(dqn_loop.train_start, env, config, params=params,
@@ -100,7 +103,7 @@ def run_group(env: Any, config: DQNConfig, hypers: Any, labels: list[str], key: 
     """Train a group, then roll out greedily its final nets and, for the rows labelled
     `snapshot_label`, the nets saved during training (Figure 8)."""
     k_train, k_eval = jax.random.split(key)
-    runs, seconds = _train_group(env, config, hypers, labels, k_train, s, log, what)
+    runs, seconds = train_group(env, config, hypers, labels, k_train, s, log, what)
     rows, k = len(labels), len(runs.snapshot_steps)
     nets = runs.target_params
     picked = np.array([i for i, lab in enumerate(labels) if lab == snapshot_label])

@@ -20,10 +20,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjxbal import dqn_loop, envs
+from mjxbal.agents import dqn
 from mjxbal.agents.dqn import DQNConfig
 from mjxbal.batching import chunked_vmap
 from mjxbal.envs.base import PushParams
-from mjxbal.experiments import scripted
+from mjxbal.experiments import nao_study, scripted
 from mjxbal.sweep import grid
 from mjxbal.sweep.work import Progress, pad_rows, split_blocks, timed_compile
 
@@ -85,10 +86,8 @@ def run(settings: NaoSweepSettings, out_dir: str, resume: bool = False,
     # ---- DQN training: every seed in one vmapped program ----------------------------
     train = partial(dqn_loop.train_dqn, dqn_env, config, params=PushParams.make(),
                     num_steps=s.train_steps, max_episodes=s.episodes)
-    seed_keys = jax.random.split(k_train, s.seeds)
+    seed_keys = jax.random.split(k_train, s.seeds)  # for the checkpoint's shapes only
     eps0 = jnp.ones(s.seeds, jnp.float32)
-    train_c, c = timed_compile(jax.vmap(train), seed_keys, eps0)
-    compile_s += c
     if ckpt.get("trained"):
         like = jax.eval_shape(jax.vmap(train), seed_keys, eps0)
         like = jax.tree.map(lambda x: jnp.zeros(x.shape, x.dtype), like)
@@ -97,8 +96,13 @@ def run(settings: NaoSweepSettings, out_dir: str, resume: bool = False,
     else:
         log(f"training {s.seeds} DQN runs ({s.episodes} episodes each) ...")
         t0 = time.perf_counter()
-        runs = jax.block_until_ready(train_c(seed_keys, eps0))
-        run_s += time.perf_counter() - t0
+        study = nao_study.StudySettings(seeds=s.seeds, episodes=s.episodes,
+                                        max_steps=s.train_steps)
+        hypers = jax.vmap(lambda e: dqn.hyper(config, e))(eps0)
+        runs, seconds = nao_study.train_group(dqn_env, config, hypers, ["dqn"] * s.seeds,
+                                              k_train, study, log, "DQN")
+        run_s += seconds
+        compile_s += time.perf_counter() - t0 - seconds
         ckpt.save("dqn", runs, trained=True)
     train_steps = int(np.asarray(runs.env_steps).sum())
     lengths = np.asarray(runs.episode_lengths, float)
