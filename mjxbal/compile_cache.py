@@ -3,7 +3,9 @@
 XLA:CPU programs are compiled for the host's instruction set; loading one compiled on
 another CPU can crash with SIGILL (XLA only warns). Home directories and /tmp are often
 shared between machines, so the cache lives in a folder named after this host's CPU
-features and the jax version.
+features and the jax version. (On this project's dev machine XLA also logs "Target
+machine feature +prefer-no-gather is not supported" when it loads its own entries: those
+are tuning flags missing from the host's feature list, not another CPU; harmless.)
 """
 from __future__ import annotations
 
