@@ -1,7 +1,6 @@
 """The `nao` sweep end to end on a tiny grid, and the experiments CLI's bad input."""
 import json
 import subprocess
-import sys
 
 import pytest
 
