@@ -1,6 +1,8 @@
 """The push grid of a sweep and how its survival table turns into impulse ranges."""
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 
@@ -14,6 +16,19 @@ def impulses(resolution: float, max_impulse: float) -> np.ndarray:
     """Impulse magnitudes resolution, 2·resolution, ... up to max_impulse, in N·s."""
     count = int(np.floor(max_impulse / resolution + 1e-9))
     return resolution * np.arange(1, count + 1)
+
+
+def push_cells(dirs_deg: np.ndarray, impulse_values: np.ndarray) -> Any:
+    """The grid as one batched `PushParams`, direction-major: row i * len(impulses) + j
+    pushes toward dirs_deg[i] with impulse_values[j] (what `largest_survived` reshapes)."""
+    import jax
+    import jax.numpy as jnp
+
+    from mjxbal.envs.base import PushParams
+
+    d_rad = np.repeat(np.deg2rad(dirs_deg), len(impulse_values)).astype(np.float32)
+    j_all = np.tile(impulse_values, len(dirs_deg)).astype(np.float32)
+    return jax.vmap(PushParams.make)(jnp.asarray(d_rad), jnp.asarray(j_all))
 
 
 def largest_survived(survived: np.ndarray, impulse_values: np.ndarray) -> np.ndarray:
