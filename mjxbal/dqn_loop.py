@@ -175,12 +175,14 @@ class GreedyTrace:
     """A greedy rollout: `obs[t]` is what the policy saw before its t-th action and
     `actions[t]` that action; after the episode ended both are masked (the last obs
     repeats, actions are -1). `end_step` is the control step at which it ended, or
-    num_steps; `failed` says whether it ended in a fall."""
+    num_steps; `failed` says whether it ended in a fall; `nonfinite` whether the env
+    reported a non-finite physics state (0 for an env that reports none)."""
 
     obs: jax.Array
     actions: jax.Array
     end_step: jax.Array
     failed: jax.Array
+    nonfinite: jax.Array
 
 
 def evaluate_greedy(env: Any, config: DQNConfig, params: Any, key: jax.Array,
@@ -199,4 +201,5 @@ def evaluate_greedy(env: Any, config: DQNConfig, params: Any, key: jax.Array,
     ended = final.done > 0
     end_step = jnp.where(ended, final.step, num_steps).astype(jnp.int32)
     return GreedyTrace(obs=obs, actions=actions, end_step=end_step,
-                       failed=jnp.where(ended, final.failed, 0.0))
+                       failed=jnp.where(ended, final.failed, 0.0),
+                       nonfinite=jnp.asarray(final.info.get("nonfinite", 0.0), jnp.float32))

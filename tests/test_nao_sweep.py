@@ -21,6 +21,7 @@ def test_tiny_nao_sweep_writes_three_controllers(tmp_path, python):
     meta = payload["meta"]
     assert meta["dqn_train_episodes_per_seed"] == [3, 3]
     assert len(meta["dqn_impulse_per_seed"]) == 2 and meta["physics_steps"] > 0
+    assert meta["nonfinite_episodes"] == {"arms_still": 0, "adhoc": 0, "dqn": 0}
     assert (out / "polar.png").stat().st_size > 0 and (out / "sweep.csv").exists()
     # The default sole is flat ahead of its peak and sharply curved behind it: a small
     # push forward (0 deg) rolls the robot onto the side where it rests, arms still; the

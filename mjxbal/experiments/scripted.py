@@ -15,11 +15,13 @@ from mjxbal.envs.nao import ARMS_DOWN
 @struct.dataclass
 class Trace:
     """`obs[t]` = (torso pitch, pitch rate, shoulder) after control step t (NaN once the
-    robot has fallen); `end_step` = control steps until the fall, or the rollout length."""
+    robot has fallen); `end_step` = control steps until the fall, or the rollout length;
+    `nonfinite` = 1.0 when the physics blew up (that counts as a fall too)."""
 
     obs: jax.Array
     end_step: jax.Array
     failed: jax.Array
+    nonfinite: jax.Array
 
 
 def rollout(env: Any, key: jax.Array, params: Any, num_steps: int, policy: str,
@@ -44,4 +46,5 @@ def rollout(env: Any, key: jax.Array, params: Any, num_steps: int, policy: str,
     start = env.reset(key, params)
     (final, _), obs = jax.lax.scan(body, (start, start.obs[0]), None, length=num_steps)
     end = jnp.where(final.failed > 0, final.step, num_steps)
-    return Trace(obs=obs, end_step=end.astype(jnp.int32), failed=final.failed)
+    return Trace(obs=obs, end_step=end.astype(jnp.int32), failed=final.failed,
+                 nonfinite=final.info["nonfinite"])

@@ -74,10 +74,8 @@ def run(settings: NaoSweepSettings, out_dir: str, resume: bool = False,
     config = DQNConfig()
     dirs = grid.directions(s.directions)
     imps = grid.impulses(s.resolution, s.max_impulse)
-    d_rad = np.repeat(np.deg2rad(dirs), len(imps)).astype(np.float32)
-    j_all = np.tile(imps, len(dirs)).astype(np.float32)
-    cells = jax.vmap(PushParams.make)(jnp.asarray(d_rad), jnp.asarray(j_all))
-    n_cells = len(d_rad)
+    cells = grid.push_cells(dirs, imps)
+    n_cells = len(dirs) * len(imps)
     k_train, k_eval = jax.random.split(jax.random.PRNGKey(s.seed))
     ckpt = SweepCheckpoint(os.path.join(out_dir, ".checkpoint"),
                            dataclasses.asdict(s) | {"robot": "nao"}, resume)
@@ -123,7 +121,8 @@ def run(settings: NaoSweepSettings, out_dir: str, resume: bool = False,
         greedy = jax.vmap(lambda p: dqn_loop.evaluate_greedy(
             sweep_dqn_env, config, p, key, push, dqn_steps))(policy_params)
         return {"arms_still": 1.0 - still.failed, "adhoc": 1.0 - adhoc.failed,
-                "dqn": 1.0 - greedy.failed}
+                "dqn": 1.0 - greedy.failed, "arms_still_nonfinite": still.nonfinite,
+                "adhoc_nonfinite": adhoc.nonfinite, "dqn_nonfinite": greedy.nonfinite}
 
     blocks = split_blocks(n_cells, s.chunk)
     size = blocks[0][1] - blocks[0][0]
@@ -153,18 +152,20 @@ def run(settings: NaoSweepSettings, out_dir: str, resume: bool = False,
         outcomes.append(out)
         progress.tick(dt, b)
 
-    survived = {}
-    for name in CONTROLLERS:
-        parts = [np.asarray(o[name])[:hi - lo] for o, (lo, hi) in zip(outcomes, blocks, strict=True)]
-        table = np.concatenate(parts)
-        survived[name] = table.reshape((len(dirs), len(imps)) + table.shape[1:])
+    def gather(name):
+        return np.concatenate([np.asarray(o[name])[:hi - lo]
+                               for o, (lo, hi) in zip(outcomes, blocks, strict=True)])
+
+    survived = {name: gather(name) for name in CONTROLLERS}
+    survived = {n: x.reshape((len(dirs), len(imps)) + x.shape[1:]) for n, x in survived.items()}
+    nonfinite = {name: int(gather(f"{name}_nonfinite").sum()) for name in CONTROLLERS}
     eval_steps = n_cells * (2 * adhoc_steps + s.seeds * dqn_steps)
     physics = (train_steps * dqn_env.n_substeps
                + n_cells * (2 * adhoc_steps * adhoc_env.n_substeps
                             + s.seeds * dqn_steps * dqn_env.n_substeps))
     return NaoSweepResult(
         directions_deg=dirs, impulses=imps, survived=survived,
-        nonfinite={}, train_episodes=done, train_time_balanced=balanced,
+        nonfinite=nonfinite, train_episodes=done, train_time_balanced=balanced,
         env_steps=train_steps + eval_steps, physics_steps=physics, compile_s=compile_s,
         run_s=run_s)
 
