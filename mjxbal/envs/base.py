@@ -21,6 +21,8 @@ from flax import struct
 with contextlib.redirect_stdout(io.StringIO()):
     from mujoco import mjx
 
+from mjxbal import physics  # noqa: E402  (after the quiet mjx import)
+
 
 @struct.dataclass
 class State:
@@ -96,7 +98,7 @@ def substeps(model: mjx.Model, data: mjx.Data, n: int,
 
     def body(d, k):
         d = before_step(d, first_physics_step + k)
-        return mjx.step(model, d), None
+        return physics.step(model, d), None
 
     data, _ = jax.lax.scan(body, data, jnp.arange(n, dtype=jnp.int32))
     return data

@@ -1,0 +1,96 @@
+"""One MJX physics step, with the constraint solver's iterations unrolled.
+
+`mjx.step` runs the Newton/CG solver in a `lax.while_loop` that stops when the cost
+stops improving. Under `vmap` that loop runs until every world has converged, and on
+the CPU XLA's while loop carries the solver state through memory on every trip, which
+made the solver half of the step's cost for the `ars` humanoid (iterations = 2).
+Here the same iterations are unrolled, `m.opt.iterations` of them, and a world that
+has converged keeps its state exactly as the while loop would (the same stopping test,
+applied per world), so the result is `mjx.step`'s, to float round-off
+(`tests/test_physics.py`). Everything else is MJX's own pipeline, called stage by stage.
+
+This leans on MJX internals (`mujoco.mjx._src`), hence the exact mujoco-mjx pin in
+pyproject.toml; the test against `mjx.step` catches a change of meaning on a bump.
+"""
+from __future__ import annotations
+
+import contextlib
+import io
+
+import jax
+import jax.numpy as jnp
+import mujoco
+
+with contextlib.redirect_stdout(io.StringIO()):  # mjx announces its absent GPU backend
+    from mujoco import mjx
+from mujoco.mjx._src import forward as _fwd
+from mujoco.mjx._src import math as _math
+from mujoco.mjx._src import sensor as _sensor
+from mujoco.mjx._src import solver as _solver
+from mujoco.mjx._src.types import DisableBit, IntegratorType, SolverType
+
+
+def _converged(m: mjx.Model, d: mjx.Data, ctx: _solver.Context) -> jax.Array:
+    """MJX's stopping test, less its iteration count (the unroll bounds that)."""
+    improvement = _solver._rescale(m, d, ctx.prev_cost - ctx.cost)
+    gradient = _solver._rescale(m, d, _math.norm(ctx.grad))
+    return (improvement < m.opt.tolerance) | (gradient < m.opt.tolerance)
+
+
+def _iteration(m: mjx.Model, d: mjx.Data, ctx: _solver.Context) -> _solver.Context:
+    """One solver iteration: line search, constraint state, gradient, new direction."""
+    ctx = _solver._linesearch(m, d, ctx)
+    prev_grad, prev_mgrad = ctx.grad, ctx.Mgrad
+    ctx = _solver._update_constraint(m, d, ctx)
+    ctx = _solver._update_gradient(m, d, ctx)
+    if m.opt.solver == SolverType.NEWTON:
+        search = -ctx.Mgrad
+    else:  # conjugate gradient, Polak-Ribiere
+        beta = jnp.dot(ctx.grad, ctx.Mgrad - prev_mgrad)
+        beta = jnp.maximum(0, beta / jnp.maximum(mujoco.mjMINVAL, jnp.dot(prev_grad, prev_mgrad)))
+        search = -ctx.Mgrad + beta * ctx.search
+    return ctx.replace(search=search, solver_niter=ctx.solver_niter + 1)
+
+
+def solve(m: mjx.Model, d: mjx.Data) -> mjx.Data:
+    """Constraint forces and `qacc`, as `mjx`'s solver finds them, unrolled."""
+    qacc = d.qacc_smooth
+    if not m.opt.disableflags & DisableBit.WARMSTART:
+        warm = _solver.Context.create(m, d.replace(qacc=d.qacc_warmstart), grad=False)
+        smooth = _solver.Context.create(m, d.replace(qacc=d.qacc_smooth), grad=False)
+        qacc = jnp.where(warm.cost < smooth.cost, d.qacc_warmstart, d.qacc_smooth)
+    d = d.replace(qacc=qacc)
+    ctx = _solver.Context.create(m, d)
+    if m.opt.iterations == 1:  # mjx runs its single iteration unconditionally too
+        ctx = _iteration(m, d, ctx)
+    else:
+        for _ in range(m.opt.iterations):
+            done = _converged(m, d, ctx)
+            nxt = _iteration(m, d, ctx)
+            ctx = jax.tree.map(lambda old, new, done=done: jnp.where(done, old, new), ctx, nxt)
+    return d.tree_replace({"qfrc_constraint": ctx.qfrc_constraint, "qacc": ctx.qacc,
+                           "_impl.efc_force": ctx.efc_force})
+
+
+def forward(m: mjx.Model, d: mjx.Data) -> mjx.Data:
+    """`mjx.forward` with the unrolled solver."""
+    d = _fwd.fwd_position(m, d)
+    d = _sensor.sensor_pos(m, d)
+    d = _fwd.fwd_velocity(m, d)
+    d = _sensor.sensor_vel(m, d)
+    d = _fwd.fwd_actuation(m, d)
+    d = _fwd.fwd_acceleration(m, d)
+    if d._impl.efc_J.size == 0:
+        return d.replace(qacc=d.qacc_smooth)
+    d = solve(m, d)
+    return _sensor.sensor_acc(m, d)
+
+
+def step(m: mjx.Model, d: mjx.Data) -> mjx.Data:
+    """`mjx.step` (Euler or implicitfast) with the unrolled solver."""
+    d = forward(m, d)
+    if m.opt.integrator == IntegratorType.EULER:
+        return _fwd.euler(m, d)
+    if m.opt.integrator == IntegratorType.IMPLICITFAST:
+        return _fwd.implicit(m, d)
+    raise NotImplementedError(f"integrator {m.opt.integrator} is not supported by mjxbal.physics")
