@@ -1,9 +1,10 @@
-"""One way to run a function over a big batch: `lax.map` over vmapped chunks.
+"""One way to run a function over a big batch: rows sharded over the JAX devices,
+and on each device `lax.map` over vmapped chunks.
 
 A single huge vmap of an MJX step is slow on the CPU and, with jaxlib 0.10.0-0.10.2,
 can deadlock (batched LAPACK waits on the thread pool it runs in; jax#36927). Chunks
 keep memory bounded and the per-call batch moderate; rows are independent, so the
-result does not depend on the chunk size.
+result does not depend on the chunk size or the number of devices.
 """
 from __future__ import annotations
 
@@ -11,6 +12,9 @@ from typing import Any, Callable
 
 import jax
 import jax.numpy as jnp
+import numpy as np
+
+from mjxbal import devices as _devices
 
 DEFAULT_CHUNK = 256
 
@@ -30,11 +34,53 @@ def chunked_vmap(fn: Callable[..., Any], chunk_size: int = DEFAULT_CHUNK) -> Cal
         pad = n_chunks * size - n
 
         def split(x):
-            if pad:
-                x = jnp.concatenate([x, jnp.repeat(x[:1], pad, axis=0)])
-            return x.reshape((n_chunks, size) + x.shape[1:])
+            return _pad(x, pad).reshape((n_chunks, size) + x.shape[1:])
 
         out = jax.lax.map(lambda a: jax.vmap(fn)(*a), jax.tree.map(split, args))
         return jax.tree.map(lambda y: y.reshape((n_chunks * size,) + y.shape[2:])[:n], out)
 
     return run
+
+
+def _pad(x: jax.Array, pad: int) -> jax.Array:
+    """`x` with `pad` copies of its row 0 appended (rows that are computed, then dropped)."""
+    return jnp.concatenate([x, jnp.repeat(x[:1], pad, axis=0)]) if pad else x
+
+
+def sharded_vmap(fn: Callable[..., Any], chunk_size: int = DEFAULT_CHUNK,
+                 devices: int = 0) -> Callable[..., Any]:
+    """Like `jax.vmap(fn)` over the leading axis of every argument, with the rows split
+    evenly over `devices` JAX devices (0: all) and each device's share computed by
+    `chunked_vmap(fn, chunk_size)`. Use it inside `jax.jit`; the batch is padded to a
+    multiple of the device count. With one device it is `chunked_vmap`."""
+    n_dev = _devices.resolve(devices)
+    per_device = chunked_vmap(fn, chunk_size)
+    if n_dev == 1:
+        return per_device
+    from jax.sharding import Mesh, PartitionSpec
+
+    mesh = Mesh(np.array(jax.devices()[:n_dev]), ("rows",))
+    sharded = jax.shard_map(per_device, mesh=mesh, in_specs=PartitionSpec("rows"),
+                            out_specs=PartitionSpec("rows"), check_vma=False)
+
+    def run(*args):
+        n = jax.tree.leaves(args)[0].shape[0]
+        pad = -n % n_dev
+        out = sharded(*jax.tree.map(lambda x: _pad(x, pad), args))
+        return jax.tree.map(lambda y: y[:n], out)
+
+    return run
+
+
+def replicated(tree: Any, devices: int = 0) -> Any:
+    """`tree` with every device holding all of it (inside `jax.jit`). Reductions over
+    rows that `sharded_vmap` left spread over devices would otherwise be summed per
+    device and then across, in another order than on one device; on a replicated copy
+    they are the one-device sums, bit for bit. With one device it is `tree`."""
+    n_dev = _devices.resolve(devices)
+    if n_dev == 1:
+        return tree
+    from jax.sharding import Mesh, NamedSharding, PartitionSpec
+
+    everywhere = NamedSharding(Mesh(np.array(jax.devices()[:n_dev]), ("rows",)), PartitionSpec())
+    return jax.tree.map(lambda x: jax.lax.with_sharding_constraint(x, everywhere), tree)

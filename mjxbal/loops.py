@@ -16,7 +16,7 @@ from flax import struct
 from mjxbal.agents import qlearning
 from mjxbal.agents.discretise import Discretiser
 from mjxbal.agents.qlearning import QLearningConfig
-from mjxbal.batching import DEFAULT_CHUNK, chunked_vmap
+from mjxbal.batching import DEFAULT_CHUNK, replicated, sharded_vmap
 
 ParamsFn = Callable[[jax.Array], Any]
 
@@ -70,26 +70,33 @@ def train_init(env: Any, disc: Discretiser, key: jax.Array, params_fn: ParamsFn,
 
 def train_segment(env: Any, disc: Discretiser, config: QLearningConfig, carry: TrainCarry,
                   key: jax.Array, params_fn: ParamsFn, num_steps: int,
-                  chunk_size: int = DEFAULT_CHUNK, mirror: bool = True) -> TrainCarry:
+                  chunk_size: int = DEFAULT_CHUNK, mirror: bool = True,
+                  devices: int = 0) -> TrainCarry:
     """`num_steps` control steps of Q-learning for every env of `carry`, all acting on
     one shared Q-table. An ended episode restarts at once from its start state with
     new params from `params_fn(key)`. With `mirror` and an env that has
     `mirror(obs, action)` (a symmetry of the robot), every transition also updates the
-    table as its mirror image."""
+    table as its mirror image. The env steps are spread over `devices` JAX devices
+    (0: all); the table update sees every env's transition, in env order."""
     num_envs = carry.ret.shape[0]
-    step_all = chunked_vmap(env.step, chunk_size)
+    step_all = sharded_vmap(env.step, chunk_size, devices)
     use_mirror = mirror and hasattr(env, "mirror")
 
     def body(c: TrainCarry, key):
         k_act, k_new = jax.random.split(key)
-        s = disc(c.state.obs)
+        # The physics is spread over the devices; the table update and the totals see
+        # every env's transition on every device, so that they sum in the one-device
+        # order whatever the device count.
+        obs = replicated(c.state.obs, devices)
+        s = disc(obs)
         a = jax.vmap(qlearning.act, in_axes=(None, 0, 0, None))(
             c.q, s, jax.random.split(k_act, num_envs), config.epsilon)
-        nxt = step_all(c.state, a, c.params)
+        nxt_state = step_all(c.state, a, c.params)
+        nxt = replicated(nxt_state.replace(data=None), devices)
         terminal = nxt.failed
         s2 = disc(nxt.obs)
         if use_mirror:
-            obs_m, a_m = jax.vmap(env.mirror)(c.state.obs, a)
+            obs_m, a_m = jax.vmap(env.mirror)(obs, a)
             next_m, _ = jax.vmap(env.mirror)(nxt.obs, a)
             cat = lambda x, y: jnp.concatenate([x, y])  # noqa: E731
             q = qlearning.update(c.q, cat(s, disc(obs_m)), cat(a, a_m),
@@ -106,7 +113,7 @@ def train_segment(env: Any, disc: Discretiser, config: QLearningConfig, carry: T
                            env_steps=st.env_steps + num_envs,
                            return_sum=st.return_sum + (endf * ret).sum())
         new_params = jax.vmap(params_fn)(jax.random.split(k_new, num_envs))
-        return TrainCarry(q=q, state=_select(ended, c.start, nxt), start=c.start,
+        return TrainCarry(q=q, state=_select(ended, c.start, nxt_state), start=c.start,
                           params=_select(ended, new_params, c.params),
                           ret=jnp.where(ended, 0.0, ret), stats=stats), None
 
@@ -117,7 +124,8 @@ def train_segment(env: Any, disc: Discretiser, config: QLearningConfig, carry: T
 def train_q(env: Any, disc: Discretiser, config: QLearningConfig, key: jax.Array,
             params_fn: ParamsFn, num_envs: int, num_steps: int,
             q: jax.Array | None = None, chunk_size: int = DEFAULT_CHUNK,
-            mirror: bool = True, q_init: float = 0.0) -> tuple[jax.Array, TrainStats]:
+            mirror: bool = True, q_init: float = 0.0,
+            devices: int = 0) -> tuple[jax.Array, TrainStats]:
     """Q-learning with `num_envs` envs acting in parallel on one shared Q-table for
     `num_steps` control steps each (`train_init` then one `train_segment`).
 
@@ -127,7 +135,7 @@ def train_q(env: Any, disc: Discretiser, config: QLearningConfig, key: jax.Array
     k_init, k_loop = jax.random.split(key)
     carry = train_init(env, disc, k_init, params_fn, num_envs, q, q_init)
     carry = train_segment(env, disc, config, carry, k_loop, params_fn, num_steps,
-                          chunk_size, mirror)
+                          chunk_size, mirror, devices)
     return carry.q, carry.stats
 
 
@@ -167,13 +175,14 @@ def episode(env: Any, disc: Discretiser, q: jax.Array, use_q: jax.Array, params:
 
 def evaluate(env: Any, disc: Discretiser, q: jax.Array, use_q: jax.Array, params: Any,
              key: jax.Array, q_per_row: bool = False,
-             chunk_size: int = DEFAULT_CHUNK) -> EpisodeOutcome:
-    """`episode` for every row of the batched pytree `params`, `chunk_size` rows at a
-    time. With `q_per_row`, `q` is (rows, states, actions): one table per row."""
+             chunk_size: int = DEFAULT_CHUNK, devices: int = 0) -> EpisodeOutcome:
+    """`episode` for every row of the batched pytree `params`, spread over `devices`
+    JAX devices (0: all), `chunk_size` rows at a time on each. With `q_per_row`, `q` is
+    (rows, states, actions): one table per row."""
     n = jax.tree.leaves(params)[0].shape[0]
     keys = jax.random.split(key, n)
     if q_per_row:
         run = lambda qq, p, k: episode(env, disc, qq, use_q, p, k)  # noqa: E731
-        return chunked_vmap(run, chunk_size)(q, params, keys)
+        return sharded_vmap(run, chunk_size, devices)(q, params, keys)
     run = lambda p, k: episode(env, disc, q, use_q, p, k)  # noqa: E731
-    return chunked_vmap(run, chunk_size)(params, keys)
+    return sharded_vmap(run, chunk_size, devices)(params, keys)

@@ -9,6 +9,9 @@ has converged keeps its state exactly as the while loop would (the same stopping
 applied per world), so the result is `mjx.step`'s, to float round-off
 (`tests/test_physics.py`). Everything else is MJX's own pipeline, called stage by stage.
 
+Unrolling grows the compiled program with the iteration count, so models asking for
+more than `MAX_UNROLL` iterations keep MJX's while loop.
+
 This leans on MJX internals (`mujoco.mjx._src`), hence the exact mujoco-mjx pin in
 pyproject.toml; the test against `mjx.step` catches a change of meaning on a bump.
 """
@@ -28,6 +31,8 @@ from mujoco.mjx._src import math as _math
 from mujoco.mjx._src import sensor as _sensor
 from mujoco.mjx._src import solver as _solver
 from mujoco.mjx._src.types import DisableBit, IntegratorType, SolverType
+
+MAX_UNROLL = 8
 
 
 def _converged(m: mjx.Model, d: mjx.Data, ctx: _solver.Context) -> jax.Array:
@@ -54,6 +59,8 @@ def _iteration(m: mjx.Model, d: mjx.Data, ctx: _solver.Context) -> _solver.Conte
 
 def solve(m: mjx.Model, d: mjx.Data) -> mjx.Data:
     """Constraint forces and `qacc`, as `mjx`'s solver finds them, unrolled."""
+    if m.opt.iterations > MAX_UNROLL:
+        return _solver.solve(m, d)
     qacc = d.qacc_smooth
     if not m.opt.disableflags & DisableBit.WARMSTART:
         warm = _solver.Context.create(m, d.replace(qacc=d.qacc_warmstart), grad=False)

@@ -36,24 +36,25 @@ def control_steps_for(batch: int) -> int:
     return max(5, min(50, 40_000 // batch))
 
 
-def _dqn_loop(env, batch: int, n_control: int, chunk: int):
+def _dqn_loop(env, batch: int, n_control: int, chunk: int, devices: int):
     """`batch` independent DQN runs (one env each, the paper's recipe) for `n_control`
-    control steps, vmapped in chunks: the nao training loop of the experiments."""
+    control steps, spread over the devices in vmapped chunks: the nao training loop of
+    the experiments."""
     import jax
     import jax.numpy as jnp
 
     from mjxbal import dqn_loop
     from mjxbal.agents.dqn import DQNConfig
-    from mjxbal.batching import chunked_vmap
+    from mjxbal.batching import sharded_vmap
     from mjxbal.envs.base import PushParams
 
     one = partial(dqn_loop.train_dqn, env, DQNConfig(), params=PushParams.make(),
                   num_steps=n_control, max_episodes=10_000)
-    runs = chunked_vmap(lambda k, e: one(k, e).env_steps, chunk)
+    runs = sharded_vmap(lambda k, e: one(k, e).env_steps, chunk, devices)
     return lambda key: runs(jax.random.split(key, batch), jnp.ones(batch))
 
 
-def bench_size(robot: str, batch: int, chunk: int) -> dict:
+def bench_size(robot: str, batch: int, chunk: int, devices: int) -> dict:
     import jax
 
     from mjxbal import envs, loops
@@ -63,12 +64,12 @@ def bench_size(robot: str, batch: int, chunk: int) -> dict:
     env = envs.make(robot)
     n_control = control_steps_for(batch)
     if robot == "nao":
-        train = _dqn_loop(env, batch, n_control, chunk)
+        train = _dqn_loop(env, batch, n_control, chunk, devices)
     else:
         train = partial(loops.train_q, env, discretiser(env, 5), loops.QLearningConfig(),
                         params_fn=random_push(40.0),
                         num_envs=batch, num_steps=n_control, chunk_size=chunk,
-                        q_init=env.config.reward_fail)
+                        q_init=env.config.reward_fail, devices=devices)
     key = jax.random.PRNGKey(0)
     t0 = time.perf_counter()
     compiled = jax.jit(train).lower(key).compile()
@@ -86,7 +87,7 @@ def bench_size(robot: str, batch: int, chunk: int) -> dict:
             "native_physics_steps_per_s": round(native_rate, 1),
             "ratio_mjx_over_native": round(mjx_rate / native_rate, 4),
             "compile_s": round(compile_s, 2), "peak_rss_mib": round(peak_rss_mib(), 1),
-            "native_threads": os.cpu_count()}
+            "native_threads": native.threads(), "mjx_devices": devices}
 
 
 def plot(path: str, robot: str, rows: list[dict]) -> None:
@@ -118,7 +119,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m mjxbal.bench", description=__doc__.split("\n\n")[1])
     p.add_argument("--robot", default="ars", help=f"one of: {', '.join(ROBOTS)}")
     p.add_argument("--sizes", default="64,256,1024,4096,8192", help="comma-separated batch sizes")
-    p.add_argument("--chunk", type=int, default=1024, help="envs per vmapped chunk")
+    p.add_argument("--chunk", type=int, default=256, help="envs per vmapped chunk on each device")
+    p.add_argument("--devices", type=int, default=0,
+                   help="JAX devices for MJX (default 0: all; on a CPU, one per core)")
     p.add_argument("--json", default=None, help="write the figures to this JSON file")
     p.add_argument("--plot", default=None, help="draw steps/s against batch size to this PNG")
     args = p.parse_args(argv)
@@ -129,19 +132,33 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.robot not in ROBOTS:
         print(f"{p.prog}: error: unknown robot {args.robot!r}; known: {', '.join(ROBOTS)}", file=sys.stderr)
         return 2
-    if not sizes or min(sizes) < 1 or args.chunk < 1:
-        print(f"{p.prog}: error: --sizes must be positive integers and --chunk positive", file=sys.stderr)
+    if not sizes or min(sizes) < 1 or args.chunk < 1 or args.devices < 0:
+        print(f"{p.prog}: error: --sizes must be positive integers, --chunk positive and "
+              f"--devices 0 (all) or positive", file=sys.stderr)
         return 2
     for path in (args.json, args.plot):
         if path and not os.access(os.path.dirname(os.path.abspath(path)), os.W_OK):
             print(f"{p.prog}: error: cannot write {path!r}", file=sys.stderr)
             return 2
 
+    from mjxbal import devices
+
+    try:  # one CPU device per core, as the sweep and experiments use
+        n_dev = devices.start(args.devices)
+    except ValueError as e:
+        print(f"{p.prog}: error: --devices: {e}", file=sys.stderr)
+        return 2
+    import jax  # no persistent compile cache here: the compile times are real
+
+    from mjxbal.bench import native
+
+    print(f"MJX on {n_dev} {jax.devices()[0].platform.upper()} device(s); native MuJoCo on "
+          f"{native.threads()} threads", flush=True)
     print(f"{'batch':>6} {'MJX steps/s':>12} {'native steps/s':>15} {'MJX/native':>10} "
           f"{'compile s':>9} {'peak MiB':>9}   (physics steps; robot {args.robot})", flush=True)
     rows = []
     for batch in sizes:
-        r = bench_size(args.robot, batch, args.chunk)
+        r = bench_size(args.robot, batch, args.chunk, n_dev)
         rows.append(r)
         print(f"{r['batch']:>6} {r['mjx_physics_steps_per_s']:>12.0f} "
               f"{r['native_physics_steps_per_s']:>15.0f} {r['ratio_mjx_over_native']:>10.3f} "

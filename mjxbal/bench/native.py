@@ -7,19 +7,25 @@ with the push pulse off.
 """
 from __future__ import annotations
 
-import os
 import time
 
 import mujoco
 import numpy as np
 from mujoco import batch as mjbatch
 
+from mjxbal.devices import host_cores
+
+
+def threads() -> int:
+    """Native threads: one per core this process may use."""
+    return host_cores()
+
 
 def steps_per_second(model: mujoco.MjModel, nsim: int, n_control: int, n_substeps: int,
                      nthread: int = 0) -> tuple[float, float]:
     """Physics steps per second over `nsim` worlds for `n_control` control periods of
     `n_substeps` physics steps each; returns (steps/s, seconds)."""
-    nthread = nthread or (os.cpu_count() or 1)
+    nthread = nthread or threads()
     b = mjbatch.Batch(model, nsim, nthread=nthread, persistent=True)
     b.reset()
     qpos, qvel, ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")

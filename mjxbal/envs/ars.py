@@ -120,7 +120,7 @@ class ArsEnv:
         # mjx.forward, which keeps it out of every compiled training program.
         standing = mujoco.MjData(m)
         mujoco.mj_forward(m, standing)
-        self.standing = base.mjx.put_data(m, standing)
+        self.standing = base.put_data(m, standing)
 
     # ---- symmetry ------------------------------------------------------------
     def mirror(self, obs: jax.Array, action: jax.Array) -> tuple[jax.Array, jax.Array]:

@@ -14,6 +14,7 @@ from typing import Any, Callable
 import jax
 import jax.numpy as jnp
 import mujoco
+import numpy as np
 from flax import struct
 
 # mujoco.mjx tries to import the optional Warp (GPU) backend and prints a line when it
@@ -63,10 +64,29 @@ def asset_path(name: str) -> str:
     return str(resources.files("mjxbal.assets").joinpath(name))
 
 
+def uncommitted(tree: Any) -> Any:
+    """`tree` with its JAX arrays rebuilt as uncommitted ones. `mjx.put_model` and
+    `put_data` commit their arrays to the default device; anything computed from them
+    eagerly is committed there too, and a jitted program spread over several devices
+    then refuses it as an argument. Uncommitted arrays go wherever they are used."""
+    return jax.tree.map(lambda x: jnp.asarray(np.asarray(x)) if isinstance(x, jax.Array) else x,
+                        tree)
+
+
+def put_model(mj_model: mujoco.MjModel) -> mjx.Model:
+    """`mjx.put_model`, uncommitted."""
+    return uncommitted(mjx.put_model(mj_model))
+
+
+def put_data(mj_model: mujoco.MjModel, mj_data: mujoco.MjData) -> mjx.Data:
+    """`mjx.put_data`, uncommitted."""
+    return uncommitted(mjx.put_data(mj_model, mj_data))
+
+
 def load_model(name: str) -> tuple[mujoco.MjModel, mjx.Model]:
     """The native model and its MJX copy for an asset file name."""
     mj_model = mujoco.MjModel.from_xml_path(asset_path(name))
-    return mj_model, mjx.put_model(mj_model)
+    return mj_model, put_model(mj_model)
 
 
 def push_force(push: PushParams, physics_step: jax.Array, dt: float) -> jax.Array:

@@ -79,7 +79,7 @@ class NaoEnv:
         self.config = config
         m = _load(config.peak_from_heel)
         self.mj_model = m
-        self.model = base.mjx.put_model(m)
+        self.model = base.put_model(m)
         self.dt = float(m.opt.timestep)
         self.n_substeps = round(config.control_dt / self.dt)
         if self.n_substeps < 1 or abs(self.n_substeps * self.dt - config.control_dt) > 1e-3:
@@ -101,7 +101,7 @@ class NaoEnv:
         d = mujoco.MjData(m)
         d.ctrl[:] = ARMS_DOWN
         mujoco.mj_forward(m, d)
-        self.standing = base.mjx.put_data(m, d)
+        self.standing = base.put_data(m, d)
         self.total_mass = float(m.body_subtreemass[self.torso])
 
     # ---- sensing ---------------------------------------------------------------

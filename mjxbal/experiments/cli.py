@@ -22,6 +22,8 @@ def parser() -> OneLineParser:
     p.add_argument("--parts", default=",".join(PARTS),
                    help=f"comma-separated subset of {','.join(PARTS)}")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--devices", type=int, default=0,
+                   help="JAX devices to spread the runs over (default 0: all; on a CPU, one per core)")
     p.add_argument("--out", default=None, help="output folder (default results/experiments/ROBOT)")
     return p
 
@@ -36,6 +38,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     for name in ("seeds", "episodes", "max_steps"):
         if getattr(args, name) < 1:
             problems.append(f"--{name.replace('_', '-')} must be a positive integer")
+    if args.devices < 0:
+        problems.append(f"--devices must be 0 (all) or positive, got {args.devices}")
     if not parts or any(x not in PARTS for x in parts):
         problems.append(f"--parts must be a comma-separated subset of {','.join(PARTS)}")
     out = args.out or os.path.join("results", "experiments", args.robot)
@@ -47,9 +51,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{p.prog}: error: {problems[0]}", file=sys.stderr)
         return 2
 
-    from mjxbal import compile_cache
+    from mjxbal import compile_cache, devices
     from mjxbal.experiments import nao_report, nao_study
 
+    try:  # one CPU device per core: each runs its share of the runs on its own core
+        n_dev = devices.start(args.devices)
+    except ValueError as e:
+        print(f"{p.prog}: error: --devices: {e}", file=sys.stderr)
+        return 2
     compile_cache.enable()
     t0 = time.perf_counter()
 
@@ -57,7 +66,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr, flush=True)
 
     settings = nao_study.StudySettings(seeds=args.seeds, episodes=args.episodes,
-                                       max_steps=args.max_steps, seed=args.seed, parts=parts)
+                                       max_steps=args.max_steps, seed=args.seed, parts=parts,
+                                       devices=n_dev)
     result = nao_study.run(settings, log)
     wall = time.perf_counter() - t0
     payload = nao_report.write(result, out, {"wall": round(wall, 1)})

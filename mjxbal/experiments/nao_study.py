@@ -18,6 +18,7 @@ import numpy as np
 from mjxbal import dqn_loop, envs
 from mjxbal.agents import dqn
 from mjxbal.agents.dqn import DQNConfig
+from mjxbal.batching import sharded_vmap
 from mjxbal.envs.base import PushParams
 from mjxbal.envs.nao import ARMS_DOWN
 from mjxbal.experiments import scripted
@@ -47,6 +48,7 @@ class StudySettings:
     adhoc_steps: int = 300      # the paper's Figure 5: 300 actions, 15.5 s
     seed: int = 0
     parts: tuple[str, ...] = ("paper", "soles", "variants")
+    devices: int = 0            # JAX devices to spread the runs over (0: all)
 
 
 @dataclasses.dataclass
@@ -68,10 +70,12 @@ def train_group(env: Any, config: DQNConfig, hypers: Any, labels: list[str], key
     returns the batched `DQNRun` and the seconds spent after compiling."""
     rows = len(labels)
     params = PushParams.make()
-    start = jax.jit(jax.vmap(partial(dqn_loop.train_start, env, config, params=params,
-                                     max_episodes=s.episodes)))
-    seg = jax.jit(jax.vmap(partial(dqn_loop.train_segment, env, config, params=params,
-                                   num_steps=s.segment, max_episodes=s.episodes)))
+    # runs are independent rows: spread over the devices, each device's share in one vmap
+    start = jax.jit(sharded_vmap(partial(dqn_loop.train_start, env, config, params=params,
+                                         max_episodes=s.episodes), rows, s.devices))
+    seg = jax.jit(sharded_vmap(partial(dqn_loop.train_segment, env, config, params=params,
+                                       num_steps=s.segment, max_episodes=s.episodes),
+                               rows, s.devices))
     carry = start(jax.random.split(key, rows), hypers)
     t0 = time.perf_counter()
     seg = seg.lower(carry).compile()
@@ -94,7 +98,9 @@ def _greedy(env: Any, config: DQNConfig, params: Any, key: jax.Array, s: StudySe
     starts = jax.random.split(key, s.starts)
     one = lambda p, k: dqn_loop.evaluate_greedy(env, config, p, k, PushParams.make(),
                                                 s.eval_steps)
-    return jax.jit(jax.vmap(jax.vmap(one, in_axes=(None, 0)), in_axes=(0, None)))(params, starts)
+    per_net = lambda p: jax.vmap(one, in_axes=(None, 0))(p, starts)  # noqa: E731
+    rows = jax.tree.leaves(params)[0].shape[0]
+    return jax.jit(sharded_vmap(per_net, rows, s.devices))(params)
 
 
 def run_group(env: Any, config: DQNConfig, hypers: Any, labels: list[str], key: jax.Array,
@@ -124,12 +130,13 @@ def adhoc_traces(s: StudySettings, key: jax.Array) -> dict[str, scripted.Trace]:
     """Algorithm 1 and arms still from `s.seeds` nudged starts, `s.adhoc_steps` actions."""
     env = envs.make("nao", control_dt=ADHOC_DT)
     keys = jax.random.split(key, s.seeds)
-    both = jax.jit(jax.vmap(jax.vmap(
+    flags = jnp.repeat(jnp.array([True, False]), s.seeds)  # ad-hoc rows, then arms still
+    both = jax.jit(sharded_vmap(
         lambda k, flag: scripted.rollout(env, k, PushParams.make(), s.adhoc_steps, "either",
-                                         adhoc_flag=flag), in_axes=(0, None)),
-        in_axes=(None, 0)))(keys, jnp.array([True, False]))
-    return {"adhoc": jax.tree.map(lambda x: x[0], both),
-            "still": jax.tree.map(lambda x: x[1], both)}
+                                         adhoc_flag=flag), 2 * s.seeds, s.devices))(
+        jnp.concatenate([keys, keys]), flags)
+    return {"adhoc": jax.tree.map(lambda x: x[:s.seeds], both),
+            "still": jax.tree.map(lambda x: x[s.seeds:], both)}
 
 
 def passive_fall_direction(peak: float, n: int = 64, seconds: float = 8.0,

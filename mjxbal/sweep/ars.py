@@ -21,9 +21,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from mjxbal import devices as jax_devices
 from mjxbal import envs, loops
 from mjxbal.agents import Discretiser, QLearningConfig
-from mjxbal.batching import chunked_vmap
+from mjxbal.batching import sharded_vmap
 from mjxbal.envs.ars import SOLE_GEOMS
 from mjxbal.envs.base import PushParams
 from mjxbal.sweep import capture, grid
@@ -47,7 +48,7 @@ class SweepSettings:
     policy: str = "shared"
     bins: int = 5              # discretiser cells per feature
     chunk: int = 256           # envs stepped per vmapped chunk
-    devices: int = 0           # JAX devices to shard push blocks over (0: all)
+    devices: int = 0           # JAX devices to spread pushes and training envs over (0: all)
 
 
 @dataclasses.dataclass
@@ -133,7 +134,7 @@ def run(settings: SweepSettings, out_dir: str, resume: bool = False,
         init = partial(loops.train_init, env, disc, params_fn=push_fn, num_envs=s.envs,
                        q_init=q_init)
         segment = partial(loops.train_segment, env, disc, qcfg, params_fn=push_fn,
-                          num_steps=env.max_steps, chunk_size=s.chunk)
+                          num_steps=env.max_steps, chunk_size=s.chunk, devices=s.devices)
         log(f"compiling shared Q-learning ({s.envs} envs, {s.episodes} segments of "
             f"{env.max_steps} steps) ...")
         carry = jax.jit(init)(k_init)
@@ -160,7 +161,7 @@ def run(settings: SweepSettings, out_dir: str, resume: bool = False,
             # both controllers in one vmapped batch: one copy of the episode program
             both = lambda x: jnp.concatenate([x, x])  # noqa: E731
             use_q = jnp.repeat(jnp.array([False, True]), push.impulse.shape[0])
-            out = chunked_vmap(lambda p, k, u: one_episode(q, u, p, k), s.chunk)(
+            out = sharded_vmap(lambda p, k, u: one_episode(q, u, p, k), s.chunk, s.devices)(
                 jax.tree.map(both, push), both(keys), use_q)
             n = push.impulse.shape[0]
             return (jax.tree.map(lambda x: x[:n], out), jax.tree.map(lambda x: x[n:], out))
@@ -170,29 +171,22 @@ def run(settings: SweepSettings, out_dir: str, resume: bool = False,
             def cell(p, k, tk):
                 table, stats = loops.train_q(env, disc, qcfg, tk, lambda _: p, 1,
                                              s.episodes * env.max_steps, chunk_size=1,
-                                             q_init=q_init)
+                                             q_init=q_init, devices=1)
                 both = jax.vmap(lambda u: one_episode(table, u, p, k))(jnp.array([False, True]))
                 return (jax.tree.map(lambda x: x[0], both), jax.tree.map(lambda x: x[1], both),
                         stats.episodes)
-            base, ars, episodes = chunked_vmap(cell, s.chunk)(push, keys, tkeys)
+            base, ars, episodes = sharded_vmap(cell, s.chunk, s.devices)(push, keys, tkeys)
             return base, ars, episodes
         lead = (jnp.zeros(()),)  # unused: each cell learns its own table
         train_env_steps = n_cells * s.episodes * env.max_steps
     else:
         raise ValueError(f"unknown policy {s.policy!r}; known: {', '.join(POLICIES)}")
 
-    # Push blocks are independent rows: shard them over the devices (each device runs
-    # its rows with the same per-row programs, so the table does not depend on it).
-    n_dev = len(jax.devices()) if s.devices == 0 else s.devices
+    # Pushes are independent rows, spread over the devices by `sharded_vmap` (each
+    # device runs its rows with the same per-row program, so the table does not depend
+    # on it); a block is a whole number of rows per device.
+    n_dev = jax_devices.resolve(s.devices)
     block_size = -(-block_size // n_dev) * n_dev
-    if n_dev > 1:
-        from jax.sharding import Mesh
-        from jax.sharding import PartitionSpec as P
-
-        mesh = Mesh(np.array(jax.devices()[:n_dev]), ("rows",))
-        evaluate_block = jax.shard_map(evaluate_block, mesh=mesh,
-                                       in_specs=(P(), P("rows"), P("rows"), P("rows")),
-                                       out_specs=P("rows"), check_vma=False)
     what = "evaluation" if s.policy == "shared" else "per-push training + evaluation"
     log(f"compiling {what} ({len(blocks)} blocks of {block_size} pushes"
         f"{f', sharded over {n_dev} devices' if n_dev > 1 else ''}) ...")

@@ -51,7 +51,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--chunk", type=int, default=d.chunk, help="envs per vmapped chunk")
     p.add_argument("--seed", type=int, default=d.seed)
     p.add_argument("--devices", type=int, default=d.devices,
-                   help="JAX devices to shard the push grid over (default 0: all)")
+                   help="JAX devices to spread pushes, envs and seeds over (default 0: all; "
+                        "on a CPU, one device per core)")
     p.add_argument("--policy", default=d.policy, choices=ars_sweep.POLICIES,
                    help="shared: one Q-table over random pushes (default); "
                         "per-push: the paper's one table per push setting")
@@ -128,9 +129,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{p.prog}: error: {e}", file=sys.stderr)
         return 2
 
-    import jax
+    from mjxbal import compile_cache, devices
 
-    from mjxbal import compile_cache
+    try:  # one CPU device per core: each runs its share of the batch on its own core
+        devices.start(args.devices)
+    except ValueError as e:
+        print(f"{p.prog}: error: --devices: {e}", file=sys.stderr)
+        return 2
     from mjxbal.sweep import grid, output  # after validation: these import jax
 
     # Reuse compiled programs across runs (the first run compiles for about a minute).
@@ -141,10 +146,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     log = lambda msg: print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr, flush=True)  # noqa: E731
     from mjxbal.sweep.checkpoint import SettingsMismatch
 
-    if args.devices > len(jax.devices()):
-        print(f"{p.prog}: error: --devices {args.devices} but JAX sees {len(jax.devices())}",
-              file=sys.stderr)
-        return 2
     if args.robot == "nao":
         from mjxbal.sweep import nao_report
         return nao_report.main(args, log, t0, versions())

@@ -19,10 +19,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from mjxbal import devices as jax_devices
 from mjxbal import dqn_loop, envs
 from mjxbal.agents import dqn
 from mjxbal.agents.dqn import DQNConfig
-from mjxbal.batching import chunked_vmap
+from mjxbal.batching import sharded_vmap
 from mjxbal.envs.base import PushParams
 from mjxbal.experiments import nao_study, scripted
 from mjxbal.sweep import grid
@@ -45,6 +46,7 @@ class NaoSweepSettings:
     train_steps: int = 6000      # control-step budget per run
     seed: int = 0
     chunk: int = 256
+    devices: int = 0             # JAX devices to spread seeds and pushes over (0: all)
 
 
 @dataclasses.dataclass
@@ -95,7 +97,7 @@ def run(settings: NaoSweepSettings, out_dir: str, resume: bool = False,
         log(f"training {s.seeds} DQN runs ({s.episodes} episodes each) ...")
         t0 = time.perf_counter()
         study = nao_study.StudySettings(seeds=s.seeds, episodes=s.episodes,
-                                        max_steps=s.train_steps)
+                                        max_steps=s.train_steps, devices=s.devices)
         hypers = jax.vmap(lambda e: dqn.hyper(config, e))(eps0)
         runs, seconds = nao_study.train_group(dqn_env, config, hypers, ["dqn"] * s.seeds,
                                               k_train, study, log, "DQN")
@@ -125,11 +127,12 @@ def run(settings: NaoSweepSettings, out_dir: str, resume: bool = False,
                 "adhoc_nonfinite": adhoc.nonfinite, "dqn_nonfinite": greedy.nonfinite}
 
     blocks = split_blocks(n_cells, s.chunk)
-    size = blocks[0][1] - blocks[0][0]
+    n_dev = jax_devices.resolve(s.devices)
+    size = -(-(blocks[0][1] - blocks[0][0]) // n_dev) * n_dev  # whole rows per device
     cell_keys = jax.random.split(k_eval, n_cells)
 
     def evaluate_block(push, keys):
-        return chunked_vmap(evaluate_cell, s.chunk)(push, keys)
+        return sharded_vmap(evaluate_cell, s.chunk, s.devices)(push, keys)
 
     take = lambda lo, hi: (pad_rows(jax.tree.map(lambda x: x[lo:hi], cells), size),
                            pad_rows(cell_keys[lo:hi], size))

@@ -18,7 +18,8 @@ def main(args: argparse.Namespace, log: Callable[[str], None], t0: float,
 
     settings = nao_sweep.NaoSweepSettings(
         directions=args.directions, resolution=args.resolution, max_impulse=args.max_impulse,
-        seeds=args.seeds, episodes=args.episodes, seed=args.seed, chunk=args.chunk)
+        seeds=args.seeds, episodes=args.episodes, seed=args.seed, chunk=args.chunk,
+        devices=args.devices)
     try:
         result = nao_sweep.run(settings, args.out, args.resume, log)
     except SettingsMismatch as e:
