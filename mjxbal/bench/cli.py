@@ -54,7 +54,7 @@ def _dqn_loop(env, batch: int, n_control: int, chunk: int, devices: int):
     return lambda key: runs(jax.random.split(key, batch), jnp.ones(batch))
 
 
-def bench_size(robot: str, batch: int, chunk: int, devices: int) -> dict:
+def bench_size(robot: str, batch: int, chunk: int, devices: int, repeats: int = 2) -> dict:
     import jax
 
     from mjxbal import envs, loops
@@ -75,11 +75,16 @@ def bench_size(robot: str, batch: int, chunk: int, devices: int) -> dict:
     compiled = jax.jit(train).lower(key).compile()
     compile_s = time.perf_counter() - t0
     jax.block_until_ready(compiled(key))  # warm the buffers
-    t0 = time.perf_counter()
-    jax.block_until_ready(compiled(jax.random.PRNGKey(1)))
-    mjx_s = time.perf_counter() - t0
+    # The two engines take turns, `repeats` times, and each keeps its best time: on a
+    # shared machine a slow spell then hits both, not one, and the ratio stays honest.
     physics = batch * n_control * env.n_substeps
-    native_rate, _ = native.steps_per_second(env.mj_model, batch, n_control, env.n_substeps)
+    mjx_s, native_rate = float("inf"), 0.0
+    for r in range(repeats):
+        t0 = time.perf_counter()
+        jax.block_until_ready(compiled(jax.random.PRNGKey(1 + r)))
+        mjx_s = min(mjx_s, time.perf_counter() - t0)
+        rate, _ = native.steps_per_second(env.mj_model, batch, n_control, env.n_substeps)
+        native_rate = max(native_rate, rate)
     mjx_rate = physics / mjx_s
     return {"batch": batch, "control_steps": n_control, "chunk": min(chunk, batch),
             "mjx_physics_steps_per_s": round(mjx_rate, 1),
@@ -87,7 +92,7 @@ def bench_size(robot: str, batch: int, chunk: int, devices: int) -> dict:
             "native_physics_steps_per_s": round(native_rate, 1),
             "ratio_mjx_over_native": round(mjx_rate / native_rate, 4),
             "compile_s": round(compile_s, 2), "peak_rss_mib": round(peak_rss_mib(), 1),
-            "native_threads": native.threads(), "mjx_devices": devices}
+            "native_threads": native.threads(), "mjx_devices": devices, "repeats": repeats}
 
 
 def plot(path: str, robot: str, rows: list[dict]) -> None:
@@ -122,6 +127,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--chunk", type=int, default=256, help="envs per vmapped chunk on each device")
     p.add_argument("--devices", type=int, default=0,
                    help="JAX devices for MJX (default 0: all; on a CPU, one per core)")
+    p.add_argument("--repeats", type=int, default=2,
+                   help="timed runs per engine, taken in turns; the best of each is kept")
     p.add_argument("--json", default=None, help="write the figures to this JSON file")
     p.add_argument("--plot", default=None, help="draw steps/s against batch size to this PNG")
     args = p.parse_args(argv)
@@ -132,9 +139,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.robot not in ROBOTS:
         print(f"{p.prog}: error: unknown robot {args.robot!r}; known: {', '.join(ROBOTS)}", file=sys.stderr)
         return 2
-    if not sizes or min(sizes) < 1 or args.chunk < 1 or args.devices < 0:
-        print(f"{p.prog}: error: --sizes must be positive integers, --chunk positive and "
-              f"--devices 0 (all) or positive", file=sys.stderr)
+    if not sizes or min(sizes) < 1 or args.chunk < 1 or args.devices < 0 or args.repeats < 1:
+        print(f"{p.prog}: error: --sizes must be positive integers, --chunk and --repeats "
+              f"positive, --devices 0 (all) or positive", file=sys.stderr)
         return 2
     for path in (args.json, args.plot):
         if path and not os.access(os.path.dirname(os.path.abspath(path)), os.W_OK):
@@ -158,7 +165,7 @@ def main(argv: Sequence[str] | None = None) -> int:
           f"{'compile s':>9} {'peak MiB':>9}   (physics steps; robot {args.robot})", flush=True)
     rows = []
     for batch in sizes:
-        r = bench_size(args.robot, batch, args.chunk, n_dev)
+        r = bench_size(args.robot, batch, args.chunk, n_dev, args.repeats)
         rows.append(r)
         print(f"{r['batch']:>6} {r['mjx_physics_steps_per_s']:>12.0f} "
               f"{r['native_physics_steps_per_s']:>15.0f} {r['ratio_mjx_over_native']:>10.3f} "
