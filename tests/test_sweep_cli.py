@@ -69,8 +69,9 @@ def test_capture_point_geometry():
 def tiny_full(tmp_path_factory):
     """One uninterrupted tiny sweep on one device, shared by the tests below."""
     out = tmp_path_factory.mktemp("full") / "ars"
-    r = run_sweep(*TINY, "--out", str(out), timeout=400)
+    r = run_sweep(*TINY, "--devices", "1", "--out", str(out), timeout=400)
     assert r.returncode == 0, r.stderr[-2000:]
+    assert "sharded over" not in r.stderr
     return out, r
 
 
