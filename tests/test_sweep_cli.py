@@ -55,6 +55,7 @@ def test_largest_survived_stops_at_the_first_failure():
 
 TINY = ["--robot", "ars", "--directions", "2", "--resolution", "8", "--max-impulse", "40",
         "--episodes", "3", "--envs", "8", "--seed", "3", "--chunk", "8"]
+ONE_DEVICE = ["--devices", "1"]  # the CLI's default is every core; these runs share programs
 
 
 def test_capture_point_geometry():
@@ -69,7 +70,7 @@ def test_capture_point_geometry():
 def tiny_full(tmp_path_factory):
     """One uninterrupted tiny sweep on one device, shared by the tests below."""
     out = tmp_path_factory.mktemp("full") / "ars"
-    r = run_sweep(*TINY, "--devices", "1", "--out", str(out), timeout=400)
+    r = run_sweep(*TINY, *ONE_DEVICE, "--out", str(out), timeout=400)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "sharded over" not in r.stderr
     return out, r
@@ -109,8 +110,8 @@ def test_killed_sweep_resumes_to_the_same_table(tmp_path, tiny_full):
     an uninterrupted run with the same seed, bit for bit, without redoing training."""
     full, cut = tiny_full[0], tmp_path / "cut"
 
-    proc = subprocess.Popen([sys.executable, "-m", "mjxbal.sweep", *TINY, "--out", str(cut)],
-                            stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+    proc = subprocess.Popen([sys.executable, "-m", "mjxbal.sweep", *TINY, *ONE_DEVICE,
+                             "--out", str(cut)], stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
     try:
         for line in proc.stderr:
             if "train segment 2/3" in line:
@@ -123,10 +124,11 @@ def test_killed_sweep_resumes_to_the_same_table(tmp_path, tiny_full):
     assert progress["done"]["train_segments"] == 2
     assert not (cut / "sweep.json").exists()
 
-    r = run_sweep(*TINY[:-2], "--chunk", "4", "--out", str(cut), "--resume", timeout=120)
+    r = run_sweep(*TINY[:-2], "--chunk", "4", *ONE_DEVICE, "--out", str(cut), "--resume",
+                  timeout=120)
     assert r.returncode == 2 and "other settings" in r.stderr, r.stderr[-2000:]
 
-    r = run_sweep(*TINY, "--out", str(cut), "--resume", timeout=400)
+    r = run_sweep(*TINY, *ONE_DEVICE, "--out", str(cut), "--resume", timeout=400)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "resumed training after segment 2/3" in r.stderr
     assert "train segment 1/3" not in r.stderr and "train segment 3/3" in r.stderr
