@@ -3,8 +3,9 @@ and on each device `lax.map` over vmapped chunks.
 
 A single huge vmap of an MJX step is slow on the CPU and, with jaxlib 0.10.0-0.10.2,
 can deadlock (batched LAPACK waits on the thread pool it runs in; jax#36927). Chunks
-keep memory bounded and the per-call batch moderate; rows are independent, so the
-result does not depend on the chunk size or the number of devices.
+keep memory bounded and the per-call batch moderate; rows are independent, so outcomes
+do not depend on the chunk size or the number of devices, and values only to float32
+round-off (XLA may fuse a differently shaped share differently).
 """
 from __future__ import annotations
 
@@ -47,6 +48,13 @@ def _pad(x: jax.Array, pad: int) -> jax.Array:
     return jnp.concatenate([x, jnp.repeat(x[:1], pad, axis=0)]) if pad else x
 
 
+def _mesh(n_dev: int) -> Any:
+    """The first `n_dev` devices as a 1-D mesh whose axis, "rows", splits the batch."""
+    from jax.sharding import Mesh
+
+    return Mesh(np.array(jax.devices()[:n_dev]), ("rows",))
+
+
 def sharded_vmap(fn: Callable[..., Any], chunk_size: int = DEFAULT_CHUNK,
                  devices: int = 0) -> Callable[..., Any]:
     """Like `jax.vmap(fn)` over the leading axis of every argument, with the rows split
@@ -57,10 +65,9 @@ def sharded_vmap(fn: Callable[..., Any], chunk_size: int = DEFAULT_CHUNK,
     per_device = chunked_vmap(fn, chunk_size)
     if n_dev == 1:
         return per_device
-    from jax.sharding import Mesh, PartitionSpec
+    from jax.sharding import PartitionSpec
 
-    mesh = Mesh(np.array(jax.devices()[:n_dev]), ("rows",))
-    sharded = jax.shard_map(per_device, mesh=mesh, in_specs=PartitionSpec("rows"),
+    sharded = jax.shard_map(per_device, mesh=_mesh(n_dev), in_specs=PartitionSpec("rows"),
                             out_specs=PartitionSpec("rows"), check_vma=False)
 
     def run(*args):
@@ -80,7 +87,7 @@ def replicated(tree: Any, devices: int = 0) -> Any:
     n_dev = _devices.resolve(devices)
     if n_dev == 1:
         return tree
-    from jax.sharding import Mesh, NamedSharding, PartitionSpec
+    from jax.sharding import NamedSharding, PartitionSpec
 
-    everywhere = NamedSharding(Mesh(np.array(jax.devices()[:n_dev]), ("rows",)), PartitionSpec())
+    everywhere = NamedSharding(_mesh(n_dev), PartitionSpec())
     return jax.tree.map(lambda x: jax.lax.with_sharding_constraint(x, everywhere), tree)

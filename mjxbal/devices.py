@@ -2,10 +2,11 @@
 
 On a CPU, JAX shows one device by default and XLA's own intra-op threading kept the
 MJX step at about 1.4 of this machine's 2 cores, while each extra CPU device runs its
-share of the batch on a core of its own: the `ars` step ran ~2.5x faster split over 2
-devices than on 1 (`python -m mjxbal.bench`, see README). The command-line entry points
-therefore split the host into one CPU device per core before JAX starts; library users
-do the same with `use_cpu_cores()` right after `import jax`, or set it themselves.
+share of the batch on a core of its own: the `ars` training loop ran 1.9-2.4x faster
+split over 2 devices than on 1 (`python -m mjxbal.bench --devices 1` vs `--devices 2`).
+The command-line entry points therefore split the host into one CPU device per core
+before JAX starts; library users do the same with `use_cpu_cores()` right after
+`import jax`, or set it themselves.
 """
 from __future__ import annotations
 
