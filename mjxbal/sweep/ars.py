@@ -182,11 +182,9 @@ def run(settings: SweepSettings, out_dir: str, resume: bool = False,
     else:
         raise ValueError(f"unknown policy {s.policy!r}; known: {', '.join(POLICIES)}")
 
-    # Pushes are independent rows, spread over the devices by `sharded_vmap` (each
-    # device runs its rows with the same per-row program, so the table does not depend
-    # on it); a block is a whole number of rows per device.
+    # Pushes are independent rows, spread over the devices by `sharded_vmap` (which pads
+    # a block to a whole number of rows per device); the table does not depend on it.
     n_dev = jax_devices.resolve(s.devices)
-    block_size = -(-block_size // n_dev) * n_dev
     what = "evaluation" if s.policy == "shared" else "per-push training + evaluation"
     log(f"compiling {what} ({len(blocks)} blocks of {block_size} pushes"
         f"{f', sharded over {n_dev} devices' if n_dev > 1 else ''}) ...")

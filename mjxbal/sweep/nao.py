@@ -19,7 +19,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjxbal import devices as jax_devices
 from mjxbal import dqn_loop, envs
 from mjxbal.agents import dqn
 from mjxbal.agents.dqn import DQNConfig
@@ -127,8 +126,7 @@ def run(settings: NaoSweepSettings, out_dir: str, resume: bool = False,
                 "adhoc_nonfinite": adhoc.nonfinite, "dqn_nonfinite": greedy.nonfinite}
 
     blocks = split_blocks(n_cells, s.chunk)
-    n_dev = jax_devices.resolve(s.devices)
-    size = -(-(blocks[0][1] - blocks[0][0]) // n_dev) * n_dev  # whole rows per device
+    size = blocks[0][1] - blocks[0][0]
     cell_keys = jax.random.split(k_eval, n_cells)
 
     def evaluate_block(push, keys):
