@@ -168,3 +168,12 @@ def test_per_push_protocol_runs(tmp_path):
     assert payload["meta"]["policy"] == "per-push" and payload["meta"]["bins"] == 3
     assert payload["meta"]["train_episodes"] >= 10  # at least one episode per cell
     assert all(r_["baseline_impulse"] <= r_["capture_point_bound"] for r_ in payload["rows"])
+
+
+def test_command_lines_check_arguments_before_importing_jax():
+    """Bad input is answered at once: the CLIs and `mjxbal.envs` import JAX and MuJoCo
+    only after their arguments passed (a JAX + MuJoCo import is ~3 s here)."""
+    code = ("import sys, mjxbal.sweep.cli, mjxbal.experiments.cli, mjxbal.bench.cli, mjxbal.envs;"
+            "print(sorted(m for m in ('jax', 'mujoco') if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and r.stdout.strip() == "[]", r.stdout + r.stderr

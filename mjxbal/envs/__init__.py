@@ -1,10 +1,12 @@
 """Robot environments: `make(name)` returns an env with pure `reset(key, params)` and
-`step(state, action, params)` methods (see `base.State`)."""
+`step(state, action, params)` methods (see `base.State`).
+
+Importing this package does not import JAX or MuJoCo (`PushParams` and `State` load on
+first use), so that the command lines can check their arguments in a fraction of a
+second before paying for those imports."""
 from __future__ import annotations
 
 from typing import Any, Callable
-
-from mjxbal.envs.base import PushParams, State
 
 _REGISTRY: dict[str, Callable[..., Any]] = {}
 
@@ -34,6 +36,13 @@ def make(name: str, **config: Any) -> Any:
     if name not in _REGISTRY:
         raise ValueError(f"unknown robot {name!r}; known: {', '.join(ROBOTS)}")
     return _REGISTRY[name](**config)
+
+
+def __getattr__(name: str) -> Any:
+    if name in ("PushParams", "State"):
+        from mjxbal.envs import base
+        return getattr(base, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 __all__ = ["ROBOTS", "PushParams", "State", "make"]

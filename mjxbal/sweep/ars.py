@@ -28,29 +28,11 @@ from mjxbal.batching import sharded_vmap
 from mjxbal.envs.ars import SOLE_GEOMS
 from mjxbal.envs.base import PushParams
 from mjxbal.sweep import capture, grid
+from mjxbal.sweep.settings import POLICIES, SweepSettings, table_bytes  # noqa: F401 (re-exported)
 from mjxbal.sweep.work import Progress, pad_rows, split_blocks, timed_compile
 
 CONTROLLERS = ("baseline", "ars")
 LABELS = {"baseline": "lower body only (arms held)", "ars": "with ARS (Q-learning)"}
-POLICIES = ("shared", "per-push")
-
-
-@dataclasses.dataclass(frozen=True)
-class SweepSettings:
-    """What to sweep and how hard to train."""
-
-    directions: int = 12
-    resolution: float = 1.0
-    max_impulse: float = 50.0
-    episodes: int = 4          # shared: episodes per env; per-push: episodes per cell
-    envs: int = 256            # shared protocol: envs learning in parallel
-    seed: int = 0
-    policy: str = "shared"
-    bins: int = 5              # discretiser cells per feature
-    chunk: int = 256           # envs stepped per vmapped chunk
-    devices: int = 0           # JAX devices to spread pushes and training envs over (0: all)
-
-
 @dataclasses.dataclass
 class SweepResult:
     directions_deg: np.ndarray
@@ -64,20 +46,6 @@ class SweepResult:
     run_s: float
     train_episodes: int
     capture_bound: np.ndarray            # LIP capture-point impulse bound per direction
-
-
-N_FEATURES = 8
-N_ACTIONS = 9
-MAX_TABLE_BYTES = 4 << 30
-
-
-def table_bytes(settings: SweepSettings) -> int:
-    """Memory of the Q-tables the settings ask for (one, or one per grid cell)."""
-    n_tables = 1
-    if settings.policy == "per-push":
-        n_tables = settings.directions * len(grid.impulses(settings.resolution,
-                                                           settings.max_impulse))
-    return n_tables * settings.bins ** N_FEATURES * N_ACTIONS * 4
 
 
 def random_push(max_impulse: float) -> Callable[[jax.Array], PushParams]:

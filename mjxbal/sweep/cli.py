@@ -10,7 +10,7 @@ import time
 from typing import Sequence
 
 from mjxbal.envs import ROBOTS
-from mjxbal.sweep import ars as ars_sweep
+from mjxbal.sweep import settings as ars_settings
 
 # Per-robot defaults of the flags whose sensible size differs between robots.
 ROBOT_DEFAULTS = {"ars": {"resolution": 1.0, "max_impulse": 50.0, "episodes": 4},
@@ -29,7 +29,7 @@ class OneLineParser(argparse.ArgumentParser):
 
 
 def parser() -> argparse.ArgumentParser:
-    d = ars_sweep.SweepSettings()
+    d = ars_settings.SweepSettings()
     p = OneLineParser(
         prog="python -m mjxbal.sweep",
         description="Largest push impulse survived per direction, baseline vs learned.")
@@ -53,7 +53,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--devices", type=int, default=d.devices,
                    help="JAX devices to spread pushes, envs and seeds over (default 0: all; "
                         "on a CPU, one device per core)")
-    p.add_argument("--policy", default=d.policy, choices=ars_sweep.POLICIES,
+    p.add_argument("--policy", default=d.policy, choices=ars_settings.POLICIES,
                    help="shared: one Q-table over random pushes (default); "
                         "per-push: the paper's one table per push setting")
     p.add_argument("--out", default=None, help="output folder (default results/<robot>/)")
@@ -77,11 +77,11 @@ def validate(args: argparse.Namespace) -> None:
     if not args.max_impulse >= args.resolution:
         raise UsageError(f"--max-impulse ({args.max_impulse}) must be at least "
                          f"--resolution ({args.resolution})")
-    need = ars_sweep.table_bytes(settings_from(args)) if args.robot == "ars" else 0
-    if need > ars_sweep.MAX_TABLE_BYTES:
+    need = ars_settings.table_bytes(settings_from(args)) if args.robot == "ars" else 0
+    if need > ars_settings.MAX_TABLE_BYTES:
         raise UsageError(f"--bins {args.bins} with --policy {args.policy} needs "
                          f"{need / 2**30:.1f} GiB of Q-tables (limit "
-                         f"{ars_sweep.MAX_TABLE_BYTES / 2**30:.0f}); use fewer bins or a coarser grid")
+                         f"{ars_settings.MAX_TABLE_BYTES / 2**30:.0f}); use fewer bins or a coarser grid")
     out = args.out
     try:
         os.makedirs(out, exist_ok=True)
@@ -93,8 +93,8 @@ def validate(args: argparse.Namespace) -> None:
         raise UsageError(f"cannot write to --out {out!r}: {e.strerror or e}") from None
 
 
-def settings_from(args: argparse.Namespace) -> ars_sweep.SweepSettings:
-    return ars_sweep.SweepSettings(
+def settings_from(args: argparse.Namespace) -> ars_settings.SweepSettings:
+    return ars_settings.SweepSettings(
         directions=args.directions, resolution=args.resolution, max_impulse=args.max_impulse,
         episodes=args.episodes, envs=args.envs, seed=args.seed, policy=args.policy,
         bins=args.bins, chunk=args.chunk, devices=args.devices)
@@ -136,7 +136,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as e:
         print(f"{p.prog}: error: --devices: {e}", file=sys.stderr)
         return 2
-    from mjxbal.sweep import grid, output  # after validation: these import jax
+    from mjxbal.sweep import ars as ars_sweep  # after validation: these import jax
+    from mjxbal.sweep import grid, output
 
     # Reuse compiled programs across runs (the first run compiles for about a minute).
     compile_cache.enable()
