@@ -117,8 +117,12 @@ def run(settings: NaoSweepSettings, out_dir: str, resume: bool = False,
     policy_params = runs.target_params
 
     def evaluate_cell(push, key):
-        still = scripted.rollout(adhoc_env, key, push, adhoc_steps, "still")
-        adhoc = scripted.rollout(adhoc_env, key, push, adhoc_steps, "adhoc")
+        # both scripted controllers as one vmapped rollout: one copy of its physics
+        # in the compiled program instead of two (the evaluation compiled ~1.5x longer)
+        both = jax.vmap(lambda flag: scripted.rollout(adhoc_env, key, push, adhoc_steps,
+                                                      "either", adhoc_flag=flag))(
+            jnp.array([False, True]))
+        still, adhoc = (jax.tree.map(lambda x, i=i: x[i], both) for i in (0, 1))
         greedy = jax.vmap(lambda p: dqn_loop.evaluate_greedy(
             sweep_dqn_env, config, p, key, push, dqn_steps))(policy_params)
         return {"arms_still": 1.0 - still.failed, "adhoc": 1.0 - adhoc.failed,
