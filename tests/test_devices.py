@@ -1,9 +1,11 @@
-"""Spreading batches over devices changes no result: `sharded_vmap`, the Q-learning
-loop with its shared table, greedy evaluation and independent DQN runs give the same
-counts and outcomes on one and on two (forced host) devices, and the same values to
-float32 round-off (XLA compiles a device's share as its own program, and its fusion
-choices may round differently: ~1e-7 in joint angles was seen). Batch sizes that do not
-divide evenly are included. Runs in a subprocess, where the device count can be set."""
+"""Spreading batches over devices changes no result: `sharded_vmap` and independent DQN
+runs give the same counts and outcomes on one and on two (forced host) devices, and the
+same values to float32 round-off (XLA compiles a device's share as its own program, and
+its fusion choices may round differently: ~1e-7 in joint angles was seen). Batch sizes
+that do not divide evenly are included. Runs in a subprocess, where the device count can
+be set. The Q-learning loop (its shared table updated from a replicated copy of the
+transitions) and greedy evaluation on two devices are checked end to end by
+tests/test_sweep_cli.py::test_two_devices_give_the_one_device_table."""
 import os
 import subprocess
 import sys
@@ -14,10 +16,8 @@ import pytest
 SCRIPT = textwrap.dedent("""
     import functools, sys
     import jax, jax.numpy as jnp, numpy as np
-    from mjxbal import devices, envs, loops, dqn_loop
+    from mjxbal import devices, dqn_loop
     from mjxbal.batching import sharded_vmap
-    from mjxbal.sweep.ars import discretiser, random_push
-    from mjxbal.envs import PushParams
     sys.path.insert(0, sys.argv[1])
     from test_dqn import ENV as PENDULUM, ENV_PARAMS, FAST
 
@@ -37,27 +37,6 @@ SCRIPT = textwrap.dedent("""
         got = jax.jit(sharded_vmap(f, 3, d))(x, y)
         for k in want:
             np.testing.assert_array_equal(got[k], want[k])
-
-    env = envs.make("ars", episode_time=0.6)
-    disc = discretiser(env, 3)
-    train = lambda d: jax.jit(functools.partial(
-        loops.train_q, env, disc, loops.QLearningConfig(), params_fn=random_push(40.0),
-        num_envs=6, num_steps=8, chunk_size=2, q_init=-4.0, devices=d))(jax.random.PRNGKey(1))
-    (q1, s1), (q2, s2) = train(1), train(2)
-    assert float(jnp.abs(q1 - (-4.0)).max()) > 0, "the table learned something"
-    np.testing.assert_allclose(q1, q2, rtol=1e-5)
-    for name in ("episodes", "failures", "env_steps"):
-        assert float(getattr(s1, name)) == float(getattr(s2, name)), name
-    np.testing.assert_allclose(s1.return_sum, s2.return_sum, rtol=1e-5)
-
-    push = jax.vmap(PushParams.make)(jnp.linspace(0, 6, 5), jnp.linspace(0, 150, 5))
-    ev = lambda d: jax.jit(functools.partial(loops.evaluate, env, disc, q1, jnp.bool_(True),
-                                             chunk_size=2, devices=d))(push, jax.random.PRNGKey(2))
-    e1, e2 = ev(1), ev(2)
-    assert 0 < float(e1.survived.sum()) < 5, "some pushes survived, not all"
-    for name in ("survived", "floor_contact", "nonfinite", "steps"):
-        np.testing.assert_array_equal(getattr(e1, name), getattr(e2, name))
-    np.testing.assert_allclose(e1.episode_return, e2.episode_return, rtol=1e-5)
 
     run = functools.partial(dqn_loop.train_dqn, PENDULUM, FAST, params=ENV_PARAMS,
                             num_steps=400, max_episodes=50)
