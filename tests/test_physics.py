@@ -29,7 +29,8 @@ def _states(m: mujoco.MjModel, pushes: np.ndarray) -> mjx.Data:
     return jax.tree.map(lambda *xs: np.stack(xs), *out)
 
 
-@pytest.mark.parametrize("robot", ["ars", "nao"])
+# nao takes the same code path on another contact geometry: in the full suite (-m "")
+@pytest.mark.parametrize("robot", ["ars", pytest.param("nao", marks=pytest.mark.slow)])
 def test_unrolled_solver_step_equals_mjx_step(robot):
     m = envs.make(robot).mj_model
     mx = mjx.put_model(m)

@@ -73,6 +73,15 @@ def test_batched_update_averages_transitions_that_share_a_cell():
     np.testing.assert_allclose(q2, [[0.0, 1.0], [-2.0, 0.0]])  # alpha * mean(1, 3); alpha * -4
 
 
+@pytest.mark.parametrize("n", [1, 2, 37, 300])
+def test_cell_counts_equal_the_pairwise_count(n):
+    rng = np.random.default_rng(n)
+    cell = jnp.asarray(rng.integers(0, 12, n), jnp.int32)
+    weight = jnp.asarray(rng.integers(0, 2, n), jnp.float32)
+    want = ((np.asarray(cell)[:, None] == np.asarray(cell)[None, :]) * np.asarray(weight)[None, :]).sum(1)
+    np.testing.assert_array_equal(np.asarray(qlearning.cell_counts(cell, weight)), want)
+
+
 def test_greedy_ties_go_to_action_zero_and_epsilon_explores():
     q = jnp.zeros((3, 4))
     assert int(qlearning.greedy(q, jnp.int32(2))) == 0

@@ -157,6 +157,7 @@ def test_bench_bad_input_is_one_line_and_exit_2(args):
     assert len([ln for ln in r.stderr.splitlines() if ln.strip()]) == 1
 
 
+@pytest.mark.slow  # its own programs: ~90 s of compiling on a cold cache
 @pytest.mark.timeout(300)
 def test_per_push_protocol_runs(tmp_path):
     """The paper's protocol: one Q-table learned per push cell, evaluated on it."""
