@@ -91,3 +91,19 @@ def replicated(tree: Any, devices: int = 0) -> Any:
 
     everywhere = NamedSharding(_mesh(n_dev), PartitionSpec())
     return jax.tree.map(lambda x: jax.lax.with_sharding_constraint(x, everywhere), tree)
+
+
+def on_every_device(fn: Callable[..., Any], devices: int = 0) -> Callable[..., Any]:
+    """`fn` computed whole, on every one of `devices` JAX devices, from replicated
+    arguments (inside `jax.jit`). Left to itself, XLA's partitioner may split a
+    reduction or a scatter by rows over the devices and then all-reduce the partial
+    results: for the Q-table update that was a table-sized (14 MB) all-reduce per
+    control step, and sums in another order than on one device. With one device it is
+    `fn`."""
+    n_dev = _devices.resolve(devices)
+    if n_dev == 1:
+        return fn
+    from jax.sharding import PartitionSpec
+
+    return jax.shard_map(fn, mesh=_mesh(n_dev), in_specs=PartitionSpec(),
+                         out_specs=PartitionSpec(), check_vma=False)

@@ -16,7 +16,7 @@ from flax import struct
 from mjxbal.agents import qlearning
 from mjxbal.agents.discretise import Discretiser
 from mjxbal.agents.qlearning import QLearningConfig
-from mjxbal.batching import DEFAULT_CHUNK, replicated, sharded_vmap
+from mjxbal.batching import DEFAULT_CHUNK, on_every_device, replicated, sharded_vmap
 
 ParamsFn = Callable[[jax.Array], Any]
 
@@ -82,40 +82,44 @@ def train_segment(env: Any, disc: Discretiser, config: QLearningConfig, carry: T
     step_all = sharded_vmap(env.step, chunk_size, devices)
     use_mirror = mirror and hasattr(env, "mirror")
 
-    def body(c: TrainCarry, key):
-        k_act, k_new = jax.random.split(key)
-        # The physics is spread over the devices; the table update and the totals see
-        # every env's transition on every device, so that they sum in the one-device
-        # order whatever the device count.
-        obs = replicated(c.state.obs, devices)
-        s = disc(obs)
-        a = jax.vmap(qlearning.act, in_axes=(None, 0, 0, None))(
-            c.q, s, jax.random.split(k_act, num_envs), config.epsilon)
-        nxt_state = step_all(c.state, a, c.params)
-        nxt = replicated(nxt_state.replace(data=None), devices)
-        terminal = nxt.failed
-        s2 = disc(nxt.obs)
+    def learn(q, stats, ret, obs, a, reward, next_obs, terminal, ended):
+        """The table update and the totals, from every env's transition in env order."""
+        s, s2 = disc(obs), disc(next_obs)
         if use_mirror:
             obs_m, a_m = jax.vmap(env.mirror)(obs, a)
-            next_m, _ = jax.vmap(env.mirror)(nxt.obs, a)
+            next_m, _ = jax.vmap(env.mirror)(next_obs, a)
             cat = lambda x, y: jnp.concatenate([x, y])  # noqa: E731
-            q = qlearning.update(c.q, cat(s, disc(obs_m)), cat(a, a_m),
-                                 cat(nxt.reward, nxt.reward), cat(s2, disc(next_m)),
-                                 cat(terminal, terminal), config)
+            q = qlearning.update(q, cat(s, disc(obs_m)), cat(a, a_m), cat(reward, reward),
+                                 cat(s2, disc(next_m)), cat(terminal, terminal), config)
         else:
-            q = qlearning.update(c.q, s, a, nxt.reward, s2, terminal, config)
-        ret = c.ret + nxt.reward
-        ended = nxt.done > 0
+            q = qlearning.update(q, s, a, reward, s2, terminal, config)
+        ret = ret + reward
         endf = ended.astype(jnp.float32)
-        st = c.stats
-        stats = TrainStats(episodes=st.episodes + endf.sum(),
-                           failures=st.failures + (endf * terminal).sum(),
-                           env_steps=st.env_steps + num_envs,
-                           return_sum=st.return_sum + (endf * ret).sum())
+        stats = TrainStats(episodes=stats.episodes + endf.sum(),
+                           failures=stats.failures + (endf * terminal).sum(),
+                           env_steps=stats.env_steps + num_envs,
+                           return_sum=stats.return_sum + (endf * ret).sum())
+        return q, stats, jnp.where(ended, 0.0, ret)
+
+    learn_everywhere = on_every_device(learn, devices)
+
+    def body(c: TrainCarry, key):
+        k_act, k_new = jax.random.split(key)
+        # The physics is spread over the devices; the table update and the totals are
+        # computed whole on every device from all the transitions, so that they are the
+        # one-device numbers whatever the device count.
+        obs = replicated(c.state.obs, devices)
+        a = jax.vmap(qlearning.act, in_axes=(None, 0, 0, None))(
+            c.q, disc(obs), jax.random.split(k_act, num_envs), config.epsilon)
+        nxt_state = step_all(c.state, a, c.params)
+        nxt = replicated(nxt_state.replace(data=None), devices)
+        ended = nxt.done > 0
+        q, stats, ret = learn_everywhere(c.q, c.stats, c.ret, obs, replicated(a, devices),
+                                         nxt.reward, nxt.obs, nxt.failed, ended)
         new_params = jax.vmap(params_fn)(jax.random.split(k_new, num_envs))
         return TrainCarry(q=q, state=_select(ended, c.start, nxt_state), start=c.start,
-                          params=_select(ended, new_params, c.params),
-                          ret=jnp.where(ended, 0.0, ret), stats=stats), None
+                          params=_select(ended, new_params, c.params), ret=ret,
+                          stats=stats), None
 
     carry, _ = jax.lax.scan(body, carry, jax.random.split(key, num_steps))
     return carry
