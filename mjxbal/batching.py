@@ -79,20 +79,6 @@ def sharded_vmap(fn: Callable[..., Any], chunk_size: int = DEFAULT_CHUNK,
     return run
 
 
-def replicated(tree: Any, devices: int = 0) -> Any:
-    """`tree` with every device holding all of it (inside `jax.jit`). Reductions over
-    rows that `sharded_vmap` left spread over devices would otherwise be summed per
-    device and then across, in another order than on one device; on a replicated copy
-    they are the one-device sums, bit for bit. With one device it is `tree`."""
-    n_dev = _devices.resolve(devices)
-    if n_dev == 1:
-        return tree
-    from jax.sharding import NamedSharding, PartitionSpec
-
-    everywhere = NamedSharding(_mesh(n_dev), PartitionSpec())
-    return jax.tree.map(lambda x: jax.lax.with_sharding_constraint(x, everywhere), tree)
-
-
 def on_every_device(fn: Callable[..., Any], devices: int = 0) -> Callable[..., Any]:
     """`fn` computed whole, on every one of `devices` JAX devices, from replicated
     arguments (inside `jax.jit`). Left to itself, XLA's partitioner may split a

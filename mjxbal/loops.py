@@ -16,7 +16,7 @@ from flax import struct
 from mjxbal.agents import qlearning
 from mjxbal.agents.discretise import Discretiser
 from mjxbal.agents.qlearning import QLearningConfig
-from mjxbal.batching import DEFAULT_CHUNK, on_every_device, replicated, sharded_vmap
+from mjxbal.batching import DEFAULT_CHUNK, on_every_device, sharded_vmap
 
 ParamsFn = Callable[[jax.Array], Any]
 
@@ -106,18 +106,16 @@ def train_segment(env: Any, disc: Discretiser, config: QLearningConfig, carry: T
     def body(c: TrainCarry, key):
         k_act, k_new = jax.random.split(key)
         # The physics is spread over the devices; the table update and the totals are
-        # computed whole on every device from all the transitions, so that they are the
-        # one-device numbers whatever the device count.
-        obs = replicated(c.state.obs, devices)
+        # computed whole on every device from all the transitions (`on_every_device`
+        # gathers them), so that they are the one-device numbers whatever the count.
         a = jax.vmap(qlearning.act, in_axes=(None, 0, 0, None))(
-            c.q, disc(obs), jax.random.split(k_act, num_envs), config.epsilon)
-        nxt_state = step_all(c.state, a, c.params)
-        nxt = replicated(nxt_state.replace(data=None), devices)
+            c.q, disc(c.state.obs), jax.random.split(k_act, num_envs), config.epsilon)
+        nxt = step_all(c.state, a, c.params)
         ended = nxt.done > 0
-        q, stats, ret = learn_everywhere(c.q, c.stats, c.ret, obs, replicated(a, devices),
-                                         nxt.reward, nxt.obs, nxt.failed, ended)
+        q, stats, ret = learn_everywhere(c.q, c.stats, c.ret, c.state.obs, a, nxt.reward,
+                                         nxt.obs, nxt.failed, ended)
         new_params = jax.vmap(params_fn)(jax.random.split(k_new, num_envs))
-        return TrainCarry(q=q, state=_select(ended, c.start, nxt_state), start=c.start,
+        return TrainCarry(q=q, state=_select(ended, c.start, nxt), start=c.start,
                           params=_select(ended, new_params, c.params), ret=ret,
                           stats=stats), None
 
