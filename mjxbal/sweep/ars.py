@@ -28,11 +28,13 @@ from mjxbal.batching import sharded_vmap
 from mjxbal.envs.ars import SOLE_GEOMS
 from mjxbal.envs.base import PushParams
 from mjxbal.sweep import capture, grid
-from mjxbal.sweep.settings import POLICIES, SweepSettings, table_bytes  # noqa: F401 (re-exported)
+from mjxbal.sweep.settings import POLICIES, SweepSettings
 from mjxbal.sweep.work import Progress, pad_rows, split_blocks, timed_compile
 
 CONTROLLERS = ("baseline", "ars")
 LABELS = {"baseline": "lower body only (arms held)", "ars": "with ARS (Q-learning)"}
+
+
 @dataclasses.dataclass
 class SweepResult:
     directions_deg: np.ndarray
