@@ -23,7 +23,7 @@ DEFAULT_CHUNK = 256
 def chunked_vmap(fn: Callable[..., Any], chunk_size: int = DEFAULT_CHUNK) -> Callable[..., Any]:
     """Like `jax.vmap(fn)` over the leading axis of every argument, computed
     `chunk_size` rows at a time. The batch is padded up to a whole number of chunks
-    (by repeating row 0) and the padding is dropped from the result."""
+    (see `pad_rows`) and the padding is dropped from the result."""
     if chunk_size < 1:
         raise ValueError("chunk_size must be >= 1")
 
@@ -32,20 +32,36 @@ def chunked_vmap(fn: Callable[..., Any], chunk_size: int = DEFAULT_CHUNK) -> Cal
         n = leaves[0].shape[0]
         size = min(chunk_size, n)
         n_chunks = -(-n // size)
-        pad = n_chunks * size - n
+        padded = pad_rows(args, n_chunks * size)
 
         def split(x):
-            return _pad(x, pad).reshape((n_chunks, size) + x.shape[1:])
+            return x.reshape((n_chunks, size) + x.shape[1:])
 
-        out = jax.lax.map(lambda a: jax.vmap(fn)(*a), jax.tree.map(split, args))
+        out = jax.lax.map(lambda a: jax.vmap(fn)(*a), jax.tree.map(split, padded))
         return jax.tree.map(lambda y: y.reshape((n_chunks * size,) + y.shape[2:])[:n], out)
 
     return run
 
 
-def _pad(x: jax.Array, pad: int) -> jax.Array:
-    """`x` with `pad` copies of its row 0 appended (rows that are computed, then dropped)."""
-    return jnp.concatenate([x, jnp.repeat(x[:1], pad, axis=0)]) if pad else x
+def pad_rows(tree: Any, size: int) -> Any:
+    """Every leaf of `tree` padded along its leading axis to `size` rows by repeating
+    its last row: rows that are computed, then dropped, so that every block of a batch
+    has one shape and one compiled program serves them all."""
+    n = jax.tree.leaves(tree)[0].shape[0]
+    if n == size:
+        return tree
+    return jax.tree.map(lambda x: jnp.concatenate([x, jnp.repeat(x[-1:], size - n, 0)]), tree)
+
+
+def tree_where(cond: jax.Array, a: Any, b: Any) -> Any:
+    """`jnp.where(cond, a, b)` leaf by leaf over two pytrees of one structure. `cond`
+    may be a scalar or carry the leading batch axes of the leaves (e.g. (B,) for
+    batched states): it is broadcast from the left."""
+    cond = jnp.asarray(cond)
+
+    def pick(x, y):
+        return jnp.where(cond.reshape(cond.shape + (1,) * (x.ndim - cond.ndim)), x, y)
+    return jax.tree.map(pick, a, b)
 
 
 def _mesh(n_dev: int) -> Any:
@@ -72,8 +88,7 @@ def sharded_vmap(fn: Callable[..., Any], chunk_size: int = DEFAULT_CHUNK,
 
     def run(*args):
         n = jax.tree.leaves(args)[0].shape[0]
-        pad = -n % n_dev
-        out = sharded(*jax.tree.map(lambda x: _pad(x, pad), args))
+        out = sharded(*pad_rows(args, n + (-n % n_dev)))
         return jax.tree.map(lambda y: y[:n], out)
 
     return run
@@ -83,7 +98,7 @@ def on_every_device(fn: Callable[..., Any], devices: int = 0) -> Callable[..., A
     """`fn` computed whole, on every one of `devices` JAX devices, from replicated
     arguments (inside `jax.jit`). Left to itself, XLA's partitioner may split a
     reduction or a scatter by rows over the devices and then all-reduce the partial
-    results: for the Q-table update that was a table-sized (14 MB) all-reduce per
+    results: for the Q-table update that was an all-reduce of a table-sized buffer per
     control step, and sums in another order than on one device. With one device it is
     `fn`."""
     n_dev = _devices.resolve(devices)

@@ -1,16 +1,16 @@
 """How many JAX devices mjxbal's batches are spread over.
 
-On a CPU, JAX shows one device by default and XLA's own intra-op threading kept the
-MJX step at about 1.4 of this machine's 2 cores, while each extra CPU device runs its
-share of the batch on a core of its own: the `ars` training loop ran 1.9-2.4x faster
-split over 2 devices than on 1 (`python -m mjxbal.bench --devices 1` vs `--devices 2`).
-The command-line entry points therefore split the host into one CPU device per core
-before JAX starts; library users do the same with `use_cpu_cores()` right after
-`import jax`, or set it themselves.
+On a CPU, JAX shows one device by default, and XLA's own intra-op threading does not
+keep every core busy with a vmapped MJX step, while each extra CPU device runs its
+share of the batch on a core of its own (README, "More devices", has the measured
+speed-up). The command-line entry points therefore split the host into one CPU device
+per core before JAX starts; library users do the same with `use_cpu_cores()` right
+after `import jax`, or set it themselves. Importing this module does not import JAX.
 """
 from __future__ import annotations
 
 import os
+import re
 
 
 def host_cores() -> int:
@@ -45,9 +45,26 @@ def resolve(devices: int = 0) -> int:
     return devices or seen
 
 
+def forced_count() -> int | None:
+    """The CPU device count XLA_FLAGS forces, if it does."""
+    found = re.search(r"xla_force_host_platform_device_count=(\d+)",
+                      os.environ.get("XLA_FLAGS", ""))
+    return int(found.group(1)) if found else None
+
+
+def device_limit() -> int:
+    """The most devices a command line may ask for here, without starting JAX: the
+    count XLA_FLAGS forces, or one CPU device per core."""
+    return forced_count() or host_cores()
+
+
+def limit_reason() -> str:
+    return "XLA_FLAGS forces that many" if forced_count() else "one CPU device per core"
+
+
 def start(requested: int = 0) -> int:
-    """For the command-line entry points, before any JAX work: one CPU device per core
-    (or `requested`, if more), then check `requested` (0: all) against what JAX sees.
-    Returns the devices to use; raises ValueError with a one-line reason."""
-    use_cpu_cores(max(requested, host_cores()))
+    """For the command-line entry points, before any JAX work: one CPU device per core,
+    then check `requested` (0: all) against what JAX sees. Returns the devices to use;
+    raises ValueError with a one-line reason."""
+    use_cpu_cores(host_cores())
     return resolve(requested)

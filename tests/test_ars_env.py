@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from mjxbal.envs import base
-from mjxbal.envs.base import PushParams, mjx
+from mjxbal.envs.base import mjx
+from mjxbal.envs.push import PushTask, push_force
 
 N_STEPS = 50  # one compiled rollout length (1 s) serves every test here
 
@@ -47,7 +48,7 @@ def standing(start_data):
 
 def test_reset_and_step_shapes(ars_env, rollout, standing):
     env = ars_env
-    push = PushParams.make(0.0, 10.0)
+    push = PushTask.make(0.0, 10.0)
     s = jax.eval_shape(env.reset, jax.random.PRNGKey(0), push)
     assert s.obs.shape == (env.observation_size,) and s.obs.dtype == jnp.float32
     assert s.reward.shape == () and s.done.shape == () and s.step.dtype == jnp.int32
@@ -67,7 +68,7 @@ def test_impulse_changes_momentum_by_commanded_amount(ars_env, rollout, start_da
     horizontal momentum must change by exactly the commanded impulse."""
     env = ars_env
     impulse = 25.0
-    push = PushParams.make(np.deg2rad(direction_deg), impulse, time=0.1, duration=0.1)
+    push = PushTask.make(np.deg2rad(direction_deg), impulse, time=0.1, duration=0.1)
     _, (obs, _, qpos) = rollout(start_data(env.qpos0.at[2].add(2.0)), push, jnp.int32(0))
     assert float(qpos[15, 2]) > 2.0, "robot must still be in the air"
     mass = float(env.mj_model.body_subtreemass[env.trunk])
@@ -78,8 +79,8 @@ def test_impulse_changes_momentum_by_commanded_amount(ars_env, rollout, start_da
 
 def test_push_pulse_integrates_to_impulse():
     dt = 0.005
-    push = PushParams.make(np.deg2rad(45.0), 12.0, time=0.2, duration=0.07)
-    forces = jax.vmap(lambda k: base.push_force(push, k, dt))(jnp.arange(200))
+    push = PushTask.make(np.deg2rad(45.0), 12.0, time=0.2, duration=0.07)
+    forces = jax.vmap(lambda k: push_force(push, k, dt))(jnp.arange(200))
     total = np.asarray(forces.sum(0)) * dt
     np.testing.assert_allclose(np.linalg.norm(total), 12.0, rtol=1e-5)
     np.testing.assert_allclose(total[:2] / 12.0, [np.sqrt(0.5)] * 2, rtol=1e-5)
@@ -116,7 +117,7 @@ def test_mjx_matches_native_mujoco_for_one_second(ars_env, rollout, standing, ac
     state at every physics step): MJX and mujoco.mj_step agree on the trajectory."""
     env = ars_env
     m = env.mj_model
-    push = PushParams.make(np.deg2rad(30.0), 20.0)
+    push = PushTask.make(np.deg2rad(30.0), 20.0)
     n_ctrl = N_STEPS
     assert abs(n_ctrl * env.config.control_dt - 1.0) < 1e-9
     _, (_, _, q_mjx) = rollout(standing, push, jnp.int32(action))
@@ -127,7 +128,7 @@ def test_mjx_matches_native_mujoco_for_one_second(ars_env, rollout, standing, ac
     for k in range(n_ctrl * env.n_substeps):
         d.ctrl[:] = np.asarray(_ctrl_fn(env)(mjx.put_data(m, d), jnp.int32(action)))
         d.xfrc_applied[:] = 0.0
-        d.xfrc_applied[env.trunk, :3] = np.asarray(base.push_force(push, jnp.int32(k), env.dt))
+        d.xfrc_applied[env.trunk, :3] = np.asarray(push_force(push, jnp.int32(k), env.dt))
         mujoco.mj_step(m, d)
         if (k + 1) % env.n_substeps == 0:
             q_native.append(d.qpos.copy())
@@ -141,12 +142,12 @@ def test_forbidden_floor_contact_fails_the_episode(ars_env, rollout, start_data)
     env = ars_env
     quat = np.array([np.cos(np.pi / 4), 0.0, np.sin(np.pi / 4), 0.0])  # pitched 90 deg
     qpos = env.qpos0.at[3:7].set(quat).at[2].set(0.14)
-    final, _ = rollout(start_data(qpos), PushParams.make(0.0, 0.0), jnp.int32(0))
-    assert float(final.failed) == 1.0 and float(final.info["floor_contact"]) == 1.0
+    final, _ = rollout(start_data(qpos), PushTask.make(0.0, 0.0), jnp.int32(0))
+    assert float(final.failed) == 1.0 and float(final.metrics["floor_contact"]) == 1.0
 
 
 def test_nonfinite_state_is_a_failure(ars_env, rollout, standing):
     data = standing.replace(qvel=standing.qvel.at[10].set(jnp.nan))
-    final, (obs, _, _) = rollout(data, PushParams.make(0.0, 0.0), jnp.int32(0))
-    assert float(final.failed) == 1.0 and float(final.info["nonfinite"]) == 1.0
+    final, (obs, _, _) = rollout(data, PushTask.make(0.0, 0.0), jnp.int32(0))
+    assert float(final.failed) == 1.0 and float(final.nonfinite) == 1.0
     assert np.isfinite(np.asarray(obs)).all(), "observations stay finite for the learner"

@@ -16,10 +16,11 @@ import pytest
 SCRIPT = textwrap.dedent("""
     import functools, sys
     import jax, jax.numpy as jnp, numpy as np
-    from mjxbal import devices, dqn_loop
+    from mjxbal import devices
+    from mjxbal.loops import dqn as dqn_loop
     from mjxbal.batching import sharded_vmap
     sys.path.insert(0, sys.argv[1])
-    from test_dqn import ENV as PENDULUM, ENV_PARAMS, FAST
+    from test_dqn import ENV as PENDULUM, TASK, FAST
 
     assert len(jax.devices()) == 2, jax.devices()
     assert not devices.use_cpu_cores(), "XLA_FLAGS sets the count: left alone"
@@ -38,7 +39,7 @@ SCRIPT = textwrap.dedent("""
         for k in want:
             np.testing.assert_array_equal(got[k], want[k])
 
-    run = functools.partial(dqn_loop.train_dqn, PENDULUM, FAST, params=ENV_PARAMS,
+    run = functools.partial(dqn_loop.train_dqn, PENDULUM, FAST, task=TASK,
                             num_steps=400, max_episodes=50)
     dqn = lambda d: jax.jit(sharded_vmap(run, 4, d))(jax.random.split(jax.random.key(0), 3),
                                                      jnp.ones(3))

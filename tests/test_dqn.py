@@ -11,8 +11,8 @@ import pytest
 
 from mjxbal.agents import dqn
 from mjxbal.agents.dqn import DQNConfig
-from mjxbal.dqn_loop import evaluate_greedy, train_dqn
-from mjxbal.envs.base import State
+from mjxbal.envs.contract import State
+from mjxbal.loops.dqn import greedy_rollout, train_dqn
 
 
 class Pendulum:
@@ -29,22 +29,25 @@ class Pendulum:
         failed = (jnp.abs(x[0]) > 0.5).astype(jnp.float32)
         done = jnp.maximum(failed, (step >= self.max_steps).astype(jnp.float32))
         return State(data=x, obs=x, reward=jnp.asarray(reward, jnp.float32), done=done,
-                     failed=failed, step=step, info={})
+                     failed=failed, nonfinite=jnp.zeros((), jnp.float32), step=step)
 
-    def reset(self, key, params):
+    def default_task(self):
+        return TASK
+
+    def reset(self, key, task):
         theta = jax.random.uniform(key, (), minval=-0.05, maxval=0.05)
         return self._state(jnp.stack([theta, 0.0]), 0.0, jnp.zeros((), jnp.int32))
 
-    def step(self, state, action, params):
+    def step(self, state, action, task):
         theta, omega = state.data
-        accel = params["g_over_l"] * jnp.sin(theta) + params["u"] * (2.0 * action - 1.0)
+        accel = task["g_over_l"] * jnp.sin(theta) + task["u"] * (2.0 * action - 1.0)
         omega = omega + self.dt * accel
         theta = theta + self.dt * omega
         return self._state(jnp.stack([theta, omega]), -jnp.abs(theta), state.step + 1)
 
 
+TASK = {"g_over_l": jnp.float32(9.8), "u": jnp.float32(10.0)}
 ENV = Pendulum()
-ENV_PARAMS = {"g_over_l": jnp.float32(9.8), "u": jnp.float32(10.0)}
 # Learns in ~1500 steps on every seed tried; gamma 0.95 does not (see test_learns).
 FAST = DQNConfig(min_replay=100, gamma=0.618, bellman_blend=1.0, buffer_size=5000)
 LEARN_STEPS = 3000
@@ -58,8 +61,8 @@ def _row(tree, i):
 @pytest.fixture(scope="module")
 def greedy_lengths():
     """Mean greedy episode length over NUM_STARTS starts for each of a batch of nets."""
-    rollout = functools.partial(evaluate_greedy, ENV, FAST, env_params=ENV_PARAMS,
-                                num_steps=ENV.max_steps)
+    rollout = functools.partial(greedy_rollout, ENV, FAST, task=TASK,
+                                num_steps=ENV.max_steps, keep_steps=False)
     per_start = jax.vmap(rollout, in_axes=(None, 0))
     fn = jax.jit(jax.vmap(per_start, in_axes=(0, None)))
     starts = jax.random.split(jax.random.key(99), NUM_STARTS)
@@ -69,7 +72,7 @@ def greedy_lengths():
 @pytest.fixture(scope="module")
 def learned():
     """Four seeds trained at once, for LEARN_STEPS steps (the episode cap not reached)."""
-    train = functools.partial(train_dqn, ENV, FAST, params=ENV_PARAMS,
+    train = functools.partial(train_dqn, ENV, FAST, task=TASK,
                               num_steps=LEARN_STEPS, max_episodes=1000)
     return jax.jit(jax.vmap(train))(jax.random.split(jax.random.key(0), 4), jnp.ones(4))
 
@@ -102,7 +105,7 @@ def test_learns_to_balance(learned, greedy_lengths):
 def capped():
     """Two runs with one key and two eps0, stopped by a 30-episode cap, plus the second
     run alone; snapshot 10**6 is never reached."""
-    train = functools.partial(train_dqn, ENV, FAST, params=ENV_PARAMS, num_steps=1500,
+    train = functools.partial(train_dqn, ENV, FAST, task=TASK, num_steps=1500,
                               max_episodes=30, snapshot_steps=(50, 200, 10**6))
     key = jax.random.key(3)
     eps0 = jnp.array([1.0, 0.2])
@@ -149,7 +152,7 @@ def test_vmapped_row_equals_run_alone(capped):
 def test_variants_trace():
     """Double DQN and bootstrapping at the time cap trace (shapes only, no compile)."""
     config = DQNConfig(double_dqn=True, terminal_on_timeout=False, min_replay=10)
-    train = functools.partial(train_dqn, ENV, config, params=ENV_PARAMS, num_steps=20,
+    train = functools.partial(train_dqn, ENV, config, task=TASK, num_steps=20,
                               max_episodes=5, snapshot_steps=())
     run = jax.eval_shape(jax.vmap(train), jax.random.split(jax.random.key(0), 3),
                          jnp.ones(3))
@@ -289,15 +292,15 @@ def test_target_copy(small_update):
 def test_segments_and_hyper_rows_give_the_same_run(capped):
     """A run split into segments of another length, with its hyperparameters given as a
     `Hyper` row of a vmapped batch (another row with another discount), is the same run."""
-    from mjxbal.dqn_loop import train_result, train_segment, train_start
+    from mjxbal.loops.dqn import train_result, train_segment, train_start
 
     _, alone = capped
     snaps = (50, 200, 10**6)
     hp = jax.vmap(lambda e, g: dqn.hyper(FAST, e, gamma=g))(jnp.array([0.2, 0.2]),
                                                             jnp.array([FAST.gamma, 0.9]))
-    start = jax.vmap(functools.partial(train_start, ENV, FAST, params=ENV_PARAMS,
+    start = jax.vmap(functools.partial(train_start, ENV, FAST, task=TASK,
                                        max_episodes=30, snapshot_steps=snaps))
-    seg = jax.jit(jax.vmap(functools.partial(train_segment, ENV, FAST, params=ENV_PARAMS,
+    seg = jax.jit(jax.vmap(functools.partial(train_segment, ENV, FAST, task=TASK,
                                              num_steps=500, max_episodes=30,
                                              snapshot_steps=snaps)))
     key = jax.random.key(3)
@@ -311,3 +314,84 @@ def test_segments_and_hyper_rows_give_the_same_run(capped):
                     strict=True):
         np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6)
     assert not np.array_equal(runs.episode_lengths[0], runs.episode_lengths[1])
+
+
+def _feeder(config, seed=0):
+    """A jitted `init` and a feeder of random transitions to a jitted `update`."""
+    init = jax.jit(functools.partial(dqn.init, config, 2, 2))
+    update = jax.jit(functools.partial(dqn.update, config))
+    rng = np.random.default_rng(seed)
+
+    def feed(state, done=0.0):
+        obs, next_obs = rng.normal(size=(2, 2)).astype(np.float32)
+        return update(state, jnp.asarray(obs), jnp.int32(rng.integers(2)),
+                      jnp.float32(rng.normal()), jnp.asarray(next_obs), jnp.float32(done),
+                      jnp.float32(done))[0]
+
+    return init, feed
+
+
+@pytest.mark.timeout(60)
+def test_target_copied_every_n_steps_whatever_the_episodes():
+    import dataclasses
+
+    config = dataclasses.replace(SMALL, target_update="steps", target_period=3)
+    init, feed = _feeder(config)
+    state = init(jax.random.key(4), 1.0)
+    for _ in range(SMALL.min_replay):  # 8 steps: copies after steps 3 and 6
+        state = feed(state)
+    assert int(state.steps_since_copy) == 2
+    copied = state.target_params
+    state = feed(state, done=1.0)  # an episode end does not copy in this mode
+    assert int(state.steps_since_copy) == 0 and _same(state.target_params, state.params)
+    assert not _same(state.target_params, copied)
+    online = state.params
+    state = feed(feed(state, done=1.0))
+    assert int(state.steps_since_copy) == 2 and _same(state.target_params, online)
+
+
+@pytest.mark.timeout(60)
+def test_polyak_target_is_the_weighted_average():
+    import dataclasses
+
+    config = dataclasses.replace(SMALL, target_update="polyak", polyak_tau=0.25)
+    init, feed = _feeder(config)
+    state = init(jax.random.key(5), 1.0)
+    for _ in range(SMALL.min_replay):
+        state = feed(state)
+    before = state.target_params
+    state = feed(state)
+    want = jax.tree.map(lambda o, t: 0.25 * o + 0.75 * t, state.params, before)
+    for a, b in zip(jax.tree.leaves(state.target_params), jax.tree.leaves(want), strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-7)
+    with pytest.raises(ValueError, match="target_update"):
+        DQNConfig(target_update="sometimes")
+
+
+@pytest.mark.timeout(60)
+def test_epsilon_and_learning_rate_schedules():
+    import dataclasses
+
+    import optax
+
+    config = DQNConfig(epsilon_schedule=optax.linear_schedule(1.0, 0.1, 100))
+    state = dqn.init(config, 2, 2, jax.random.key(0), 0.3)  # eps0 is not read then
+    for steps, want in ((0, 1.0), (50, 0.55), (100, 0.1), (10**4, 0.1)):
+        got = dqn.epsilon(state.replace(inserted=jnp.int32(steps), episode=jnp.int32(7)), config)
+        assert float(got) == pytest.approx(want, abs=1e-6)
+    # A learning-rate schedule is applied per gradient step: a zero rate never moves the
+    # net, a constant one moves it as the same float rate does.
+    frozen = dataclasses.replace(SMALL, learning_rate=optax.constant_schedule(0.0))
+    as_schedule = dataclasses.replace(SMALL, learning_rate=optax.constant_schedule(1e-3))
+    finals = []
+    for config in (frozen, as_schedule, SMALL):
+        init, feed = _feeder(config, seed=1)
+        state = start = init(jax.random.key(6), 1.0)
+        for _ in range(SMALL.min_replay + 3):
+            state = feed(state)
+        assert int(state.updates) == 4
+        finals.append((start.params, state.params))
+    assert _same(*finals[0])
+    assert not _same(*finals[1])
+    for a, b in zip(jax.tree.leaves(finals[1][1]), jax.tree.leaves(finals[2][1]), strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-7)

@@ -12,11 +12,11 @@ SCRIPT = textwrap.dedent("""
     import jax, jax.numpy as jnp, numpy as np
     from mjxbal import envs
     from mjxbal.batching import chunked_vmap
-    from mjxbal.envs import PushParams
+    from mjxbal.envs import PushTask
 
     env = envs.make("ars")
     n = 8192
-    pushes = jax.vmap(PushParams.make)(jnp.linspace(0, 6.28, n), jnp.linspace(0, 40, n),
+    pushes = jax.vmap(PushTask.make)(jnp.linspace(0, 6.28, n), jnp.linspace(0, 40, n),
                                        jnp.zeros(n))
     start = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(0), n), pushes)
     actions = jnp.arange(n, dtype=jnp.int32) % env.num_actions

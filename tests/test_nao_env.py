@@ -10,11 +10,11 @@ import pytest
 
 from mjxbal.agents import adhoc
 from mjxbal.envs import base, nao_sole
-from mjxbal.envs.base import PushParams
+from mjxbal.envs.push import PushTask
 
 pytestmark = pytest.mark.timeout(300)
 
-NO_PUSH = PushParams.make()
+NO_PUSH = PushTask.make()
 
 
 @pytest.fixture(scope="module")

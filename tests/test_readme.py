@@ -11,7 +11,7 @@ README = pathlib.Path(__file__).resolve().parents[1] / "README.md"
 
 def readme_example() -> str:
     blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
-    examples = [b for b in blocks if "loops.train_q" in b]
+    examples = [b for b in blocks if "train_q" in b]
     assert examples, "README has a python example of the library"
     return examples[0]
 

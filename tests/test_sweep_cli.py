@@ -2,13 +2,15 @@
 runs end to end and writes its three files."""
 import json
 import os
+import shutil
 import subprocess
 import sys
 
 import numpy as np
 import pytest
 
-from mjxbal.sweep import capture, grid
+from mjxbal.envs import capture
+from mjxbal.runner import grid
 
 
 def run_sweep(*args, timeout=60, env=None):
@@ -26,6 +28,11 @@ def run_sweep(*args, timeout=60, env=None):
     ["--max-impulse", "0.5", "--resolution", "1"],
     ["--out", "/proc/mjxbal-cannot-write-here"],
     ["--directions", "many"],
+    ["--max-impulse", "1e9"],                       # a grid that cannot fit in memory
+    ["--robot", "nao", "--max-impulse", "1e12"],
+    ["--devices", "99"],                            # more devices than the host gives
+    ["--robot", "nao", "--envs", "8"],              # another robot's flag
+    ["--bins", "9", "--policy", "per-push"],        # Q-tables that cannot fit
 ])
 def test_bad_input_is_one_line_and_exit_2(args, tmp_path):
     if "--out" not in args:
@@ -72,7 +79,7 @@ def tiny_full(tmp_path_factory):
     out = tmp_path_factory.mktemp("full") / "ars"
     r = run_sweep(*TINY, *ONE_DEVICE, "--out", str(out), timeout=400)
     assert r.returncode == 0, r.stderr[-2000:]
-    assert "sharded over" not in r.stderr
+    assert "on 1 device" in r.stderr
     return out, r
 
 
@@ -104,24 +111,28 @@ def test_tiny_sweep_end_to_end(tiny_full):
     assert not [f for f in os.listdir(out) if f.startswith(".tmp-")], "no temp files left"
 
 
-@pytest.mark.timeout(600)
-def test_killed_sweep_resumes_to_the_same_table(tmp_path, tiny_full):
-    """Kill a sweep after its second training segment, resume it, and get the table of
-    an uninterrupted run with the same seed, bit for bit, without redoing training."""
-    full, cut = tiny_full[0], tmp_path / "cut"
-
-    proc = subprocess.Popen([sys.executable, "-m", "mjxbal.sweep", *TINY, *ONE_DEVICE,
-                             "--out", str(cut)], stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+def kill_when(out, marker, *args):
+    """Start a sweep and kill it (SIGKILL) once `marker` appears on its stderr."""
+    proc = subprocess.Popen([sys.executable, "-m", "mjxbal.sweep", *args, "--out", str(out)],
+                            stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
     try:
         for line in proc.stderr:
-            if "train segment 2/3" in line:
+            if marker in line:
                 proc.kill()
                 break
     finally:
         proc.kill()
         proc.wait(timeout=60)
+
+
+@pytest.mark.timeout(600)
+def test_killed_sweep_resumes_to_the_same_table(tmp_path, tiny_full):
+    """Kill a sweep after its second training segment, resume it, and get the table of
+    an uninterrupted run with the same seed, bit for bit, without redoing training."""
+    full, cut = tiny_full[0], tmp_path / "cut"
+    kill_when(cut, "train segment 2/3", *TINY, *ONE_DEVICE)
     progress = json.loads((cut / ".checkpoint" / "progress.json").read_text())
-    assert progress["done"]["train_segments"] == 2
+    assert progress["done"]["train"] == {"pieces": 2, "finished": False}
     assert not (cut / "sweep.json").exists()
 
     r = run_sweep(*TINY[:-2], "--chunk", "4", *ONE_DEVICE, "--out", str(cut), "--resume",
@@ -130,10 +141,40 @@ def test_killed_sweep_resumes_to_the_same_table(tmp_path, tiny_full):
 
     r = run_sweep(*TINY, *ONE_DEVICE, "--out", str(cut), "--resume", timeout=400)
     assert r.returncode == 0, r.stderr[-2000:]
-    assert "resumed training after segment 2/3" in r.stderr
+    assert "resumed after train segment 2/3" in r.stderr
     assert "train segment 1/3" not in r.stderr and "train segment 3/3" in r.stderr
     assert rows(cut) == rows(full)
     assert (full / "sweep.csv").read_text() == (cut / "sweep.csv").read_text()
+
+
+@pytest.mark.timeout(600)
+def test_killed_in_evaluation_resumes_and_damage_is_refused(tmp_path, tiny_full):
+    """Killed after its first block of pushes, a sweep resumes there (training restored,
+    not rerun) to the same table; a damaged or foreign checkpoint is refused in one line."""
+    full, cut = tiny_full[0], tmp_path / "cut"
+    kill_when(cut, "push block 1/", *TINY, *ONE_DEVICE)
+    done = json.loads((cut / ".checkpoint" / "progress.json").read_text())["done"]
+    assert done["train"]["finished"] and done["eval"]["pieces"] == 1
+
+    damaged = tmp_path / "damaged"
+    shutil.copytree(cut, damaged)
+    biggest = max((p for p in (damaged / ".checkpoint" / "train").rglob("*") if p.is_file()),
+                  key=lambda p: p.stat().st_size)
+    biggest.write_bytes(biggest.read_bytes()[:10])
+    foreign = tmp_path / "foreign"
+    shutil.copytree(cut, foreign)
+    (foreign / ".checkpoint" / "progress.json").write_text("{not json")
+    for bad in (damaged, foreign):
+        r = run_sweep(*TINY, *ONE_DEVICE, "--out", str(bad), "--resume", timeout=300)
+        lines = [ln for ln in r.stderr.splitlines() if "error:" in ln or "Traceback" in ln]
+        assert r.returncode == 2 and len(lines) == 1 and "rerun without --resume" in lines[0], \
+            r.stderr[-2000:]
+
+    r = run_sweep(*TINY, *ONE_DEVICE, "--out", str(cut), "--resume", timeout=400)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "resumed after train segment 3/3" in r.stderr and "resumed after push block 1/" in r.stderr
+    assert "compiling train segment" not in r.stderr
+    assert rows(cut) == rows(full)
 
 
 @pytest.mark.timeout(400)
@@ -143,10 +184,10 @@ def test_two_devices_give_the_one_device_table(tmp_path, tiny_full):
     both = tmp_path / "two"
     r = run_sweep(*TINY, "--devices", "2", "--out", str(both), timeout=300, env=two)
     assert r.returncode == 0, r.stderr[-3000:]
-    assert "sharded over 2 devices" in r.stderr
+    assert "on 2 device" in r.stderr
     assert rows(both) == rows(tiny_full[0])
     r = run_sweep(*TINY, "--devices", "3", "--out", str(both), env=two)
-    assert r.returncode == 2 and "JAX sees 2" in r.stderr
+    assert r.returncode == 2 and "this host can give 2" in r.stderr
 
 
 @pytest.mark.parametrize("args", [["--sizes", "0"], ["--sizes", "x"], ["--robot", "nosuchbot"]])
@@ -175,6 +216,7 @@ def test_command_lines_check_arguments_before_importing_jax():
     """Bad input is answered at once: the CLIs and `mjxbal.envs` import JAX and MuJoCo
     only after their arguments passed (a JAX + MuJoCo import is ~3 s here)."""
     code = ("import sys, mjxbal.sweep.cli, mjxbal.experiments.cli, mjxbal.bench.cli, mjxbal.envs;"
+            "from mjxbal import robots; [robots.get(n) for n in robots.REGISTRY];"
             "print(sorted(m for m in ('jax', 'mujoco') if m in sys.modules))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and r.stdout.strip() == "[]", r.stdout + r.stderr

@@ -26,6 +26,7 @@ class AdhocConfig:
     low: float = float(np.deg2rad(60.0))       # checkBounds
     high: float = float(np.deg2rad(120.0))
     angle_range: float = 0.35                  # rad of torso pitch -> +-30 degrees
+    period: float = 0.0516                     # s per action: 300 actions in 15.7 s
 
 
 def shoulder_target(config: AdhocConfig, angle: jax.Array, gyro: jax.Array,

@@ -5,7 +5,10 @@ and a target MLP, a replay memory sampled uniformly, a Huber loss on a Bellman t
 blended with the current estimate (the recipe's "learning rate" 0.7), discount 0.618,
 batches of 128, a gradient step every 4 steps or at an episode's end once the memory
 holds 1000 transitions, a target copy at an episode's end once 100 steps have passed
-since the last copy, and epsilon-greedy exploration decaying per episode.
+since the last copy, and epsilon-greedy exploration decaying per episode. That recipe
+is the default; the field's usual alternatives are settings of `DQNConfig`: exploration
+as an optax schedule of env steps, a target copied every N env steps or Polyak-averaged,
+and a learning-rate schedule.
 
 Nothing here branches in Python on a traced value, so a whole training run can be one
 `lax.scan`, jitted and vmapped over seeds and over the per-run hyperparameters of
@@ -15,18 +18,26 @@ It knows no robot: any observation vector and any number of discrete actions wil
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
-from typing import Any
+import io
+from typing import Any, Callable
 
 import flax.linen as nn
 import jax
 import jax.numpy as jnp
 import numpy as np
 import optax
-from brax.training.replay_buffers import ReplayBufferState, UniformSamplingQueue
 from flax import struct
 
+# brax imports mujoco.mjx, which announces on stdout that its optional GPU (Warp)
+# backend is absent; on a CPU box that is expected, so keep it out of users' output.
+with contextlib.redirect_stdout(io.StringIO()):
+    from brax.training.replay_buffers import ReplayBufferState, UniformSamplingQueue
+
 Params = Any
+Schedule = Callable[[jax.Array], jax.Array]  # e.g. an optax schedule
+TARGET_UPDATES = ("episode", "steps", "polyak")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -39,10 +50,17 @@ class DQNConfig:
     standard DQN one; `double_dqn` evaluates the online net's argmax with the target net.
     With `terminal_on_timeout` False a time-cap end bootstraps and only a failure is
     terminal (the loop decides which flag it passes as `terminal`).
+
+    Past the paper's recipe: `learning_rate` may be an optax schedule of gradient steps;
+    `epsilon_schedule`, an optax schedule of env steps, replaces the per-episode decay
+    (and `Hyper.eps0`); `target_update` is "episode" (the recipe: copy at an episode's
+    end once `target_copy_min_steps` steps have passed), "steps" (copy every
+    `target_period` env steps) or "polyak" (target <- tau online + (1 - tau) target
+    after every env step, `polyak_tau`).
     """
 
     hidden: tuple[int, ...] = (24, 12)
-    learning_rate: float = 1e-3
+    learning_rate: float | Schedule = 1e-3
     batch_size: int = 128
     gamma: float = 0.618
     bellman_blend: float = 0.7
@@ -55,6 +73,17 @@ class DQNConfig:
     eps_decay: float = 0.01
     double_dqn: bool = False
     terminal_on_timeout: bool = True
+    epsilon_schedule: Schedule | None = None
+    target_update: str = "episode"
+    target_period: int = 1000
+    polyak_tau: float = 0.005
+
+    def __post_init__(self) -> None:
+        if self.target_update not in TARGET_UPDATES:
+            raise ValueError(f"target_update must be one of {TARGET_UPDATES}, "
+                             f"got {self.target_update!r}")
+        if not 0.0 < self.polyak_tau <= 1.0 or self.target_period < 1:
+            raise ValueError("need 0 < polyak_tau <= 1 and target_period >= 1")
 
 
 class QNetwork(nn.Module):
@@ -174,8 +203,11 @@ def init(config: DQNConfig, obs_size: int, num_actions: int, key: jax.Array,
 
 
 def epsilon(state: DQNState, config: DQNConfig) -> jax.Array:
-    """This episode's exploration rate, eps_min + (eps0 - eps_min) exp(-decay episode)
-    (Algorithm 2; episode 0 explores at eps0)."""
+    """The exploration rate now: `config.epsilon_schedule` of the env steps taken so
+    far, or else Algorithm 2's per-episode eps_min + (eps0 - eps_min) exp(-decay
+    episode) (episode 0 explores at eps0)."""
+    if config.epsilon_schedule is not None:
+        return jnp.asarray(config.epsilon_schedule(state.inserted), jnp.float32)
     decay = jnp.exp(-config.eps_decay * state.episode.astype(jnp.float32))
     return config.eps_min + (state.hyper.eps0 - config.eps_min) * decay
 
@@ -230,15 +262,34 @@ def _train_step(config: DQNConfig, buffer: UniformSamplingQueue, state: DQNState
     return (optax.apply_updates(state.params, updates), opt_state, buffer_state.key), loss
 
 
+def _update_target(config: DQNConfig, state: DQNState, steps: jax.Array,
+                   done: jax.Array) -> DQNState:
+    """The target net after an env step (see `DQNConfig.target_update`), and the steps
+    since its last copy."""
+    if config.target_update == "polyak":
+        tau = config.polyak_tau
+        target = jax.tree.map(lambda o, t: tau * o + (1.0 - tau) * t, state.params,
+                              state.target_params)
+        return state.replace(target_params=target, steps_since_copy=steps)
+    if config.target_update == "steps":
+        copy = steps >= config.target_period
+    else:
+        copy = done & (steps >= config.target_copy_min_steps)
+    target = jax.tree.map(lambda o, t: jnp.where(copy, o, t), state.params,
+                          state.target_params)
+    return state.replace(target_params=target,
+                         steps_since_copy=jnp.where(copy, 0, steps).astype(jnp.int32))
+
+
 def update(config: DQNConfig, state: DQNState, obs: jax.Array, action: jax.Array,
            reward: jax.Array, next_obs: jax.Array, terminal: jax.Array,
            done: jax.Array) -> tuple[DQNState, jax.Array]:
     """Store one transition and do what Algorithm 2 does after an env step.
 
     The online net takes a gradient step when `steps_since_copy % train_every == 0` or
-    the episode is `done`, once the memory holds `min_replay` transitions. When `done`,
-    the target net becomes a copy of the online net if `steps_since_copy >=
-    target_copy_min_steps` (the counter then restarts at 0), and the episode counter
+    the episode is `done`, once the memory holds `min_replay` transitions. Then the
+    target net is updated (`_update_target`; by default a copy when `done` once
+    `target_copy_min_steps` steps have passed), and when `done` the episode counter
     advances. `terminal` (no bootstrap) and `done` (episode end) are separate so that a
     time-cap end may bootstrap. Returns the new state and the loss (NaN without a step).
     """
@@ -259,12 +310,8 @@ def update(config: DQNConfig, state: DQNState, obs: jax.Array, action: jax.Array
                           buffer=buffer_state.replace(key=buffer_key),
                           updates=state.updates + train_now.astype(jnp.int32))
 
-    copy = done & (steps >= config.target_copy_min_steps)
-    target = jax.tree.map(lambda o, t: jnp.where(copy, o, t), state.params,
-                          state.target_params)
-    return state.replace(target_params=target,
-                         steps_since_copy=jnp.where(copy, 0, steps).astype(jnp.int32),
-                         episode=state.episode + done.astype(jnp.int32)), loss
+    state = _update_target(config, state, steps, done)
+    return state.replace(episode=state.episode + done.astype(jnp.int32)), loss
 
 
 def replay_size(state: DQNState) -> jax.Array:

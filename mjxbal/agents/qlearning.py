@@ -54,9 +54,8 @@ def cell_counts(cell: jax.Array, weight: jax.Array) -> jax.Array:
     """For each transition i, the summed `weight` of the transitions j in the batch with
     `cell[j] == cell[i]` (itself included). By sorting, O(B log B): a table-sized
     scatter buffer would be as large as the table, which may be vmapped over many grid
-    cells; the pairwise B x B comparison it replaced made the `ars` training loop 1.28x
-    slower at 4096 envs and 1.43x at 8192 (same Q-table, bit for bit). Exact for 0/1
-    weights (integer sums below 2**24)."""
+    cells, and a pairwise B x B comparison grows with the square of the batch. Exact for
+    0/1 weights (integer sums below 2**24)."""
     order = jnp.argsort(cell)
     ordered = cell[order]
     summed = jnp.concatenate([jnp.zeros(1, weight.dtype), jnp.cumsum(weight[order])])

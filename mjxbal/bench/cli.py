@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 import time
-from functools import partial
 from typing import Sequence
 
-from mjxbal.envs import ROBOTS
+from mjxbal import command, robots, settings
+
+PROG = "python -m mjxbal.bench"
 
 
 def peak_rss_mib() -> float:
@@ -36,40 +36,14 @@ def control_steps_for(batch: int) -> int:
     return max(5, min(50, 40_000 // batch))
 
 
-def _dqn_loop(env, batch: int, n_control: int, chunk: int, devices: int):
-    """`batch` independent DQN runs (one env each, the paper's recipe) for `n_control`
-    control steps, spread over the devices in vmapped chunks: the nao training loop of
-    the experiments."""
-    import jax
-    import jax.numpy as jnp
-
-    from mjxbal import dqn_loop
-    from mjxbal.agents.dqn import DQNConfig
-    from mjxbal.batching import sharded_vmap
-    from mjxbal.envs.base import PushParams
-
-    one = partial(dqn_loop.train_dqn, env, DQNConfig(), params=PushParams.make(),
-                  num_steps=n_control, max_episodes=10_000)
-    runs = sharded_vmap(lambda k, e: one(k, e).env_steps, chunk, devices)
-    return lambda key: runs(jax.random.split(key, batch), jnp.ones(batch))
-
-
 def bench_size(robot: str, batch: int, chunk: int, devices: int, repeats: int = 2) -> dict:
+    """MJX (the robot's training loop) against native MuJoCo at one batch size."""
     import jax
 
-    from mjxbal import envs, loops
     from mjxbal.bench import native
-    from mjxbal.sweep.ars import discretiser, random_push
 
-    env = envs.make(robot)
     n_control = control_steps_for(batch)
-    if robot == "nao":
-        train = _dqn_loop(env, batch, n_control, chunk, devices)
-    else:
-        train = partial(loops.train_q, env, discretiser(env, 5), loops.QLearningConfig(),
-                        params_fn=random_push(40.0),
-                        num_envs=batch, num_steps=n_control, chunk_size=chunk,
-                        q_init=env.config.reward_fail, devices=devices)
+    train, env = robots.part(robot, "bench").training_loop(batch, n_control, chunk, devices)
     key = jax.random.PRNGKey(0)
     t0 = time.perf_counter()
     compiled = jax.jit(train).lower(key).compile()
@@ -96,17 +70,10 @@ def bench_size(robot: str, batch: int, chunk: int, devices: int, repeats: int = 
 
 
 def plot(path: str, robot: str, rows: list[dict]) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import io
-
-    import matplotlib.pyplot as plt
-
-    from mjxbal.sweep.output import atomic_write
+    from mjxbal.files import pyplot, save_figure
 
     b = [r["batch"] for r in rows]
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, ax = pyplot().subplots(figsize=(6, 4))
     ax.loglog(b, [r["mjx_physics_steps_per_s"] for r in rows], "o-", label="MJX (mjxbal train loop)")
     ax.loglog(b, [r["native_physics_steps_per_s"] for r in rows], "s-", label="native MuJoCo (batch.Batch)")
     ax.set_xlabel("batch size (worlds)")
@@ -114,15 +81,13 @@ def plot(path: str, robot: str, rows: list[dict]) -> None:
     ax.set_title(f"{robot}: stepping speed on this CPU")
     ax.legend()
     ax.grid(True, which="both", alpha=0.3)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    atomic_write(path, buf.getvalue())
+    save_figure(fig, path)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m mjxbal.bench", description=__doc__.split("\n\n")[1])
-    p.add_argument("--robot", default="ars", help=f"one of: {', '.join(ROBOTS)}")
+def checked(argv: Sequence[str] | None) -> tuple[argparse.Namespace, list[int]]:
+    """Parsed flags and batch sizes; UsageError on bad input (before JAX is imported)."""
+    p = command.OneLineParser(prog=PROG, description=__doc__.split("\n\n")[1])
+    p.add_argument("--robot", default="ars", help=f"one of: {', '.join(robots.with_job('has_bench'))}")
     p.add_argument("--sizes", default="64,256,1024,4096,8192", help="comma-separated batch sizes")
     p.add_argument("--chunk", type=int, default=256, help="envs per vmapped chunk on each device")
     p.add_argument("--devices", type=int, default=0,
@@ -136,26 +101,27 @@ def main(argv: Sequence[str] | None = None) -> int:
         sizes = [int(x) for x in args.sizes.split(",") if x.strip()]
     except ValueError:
         sizes = []
-    if args.robot not in ROBOTS:
-        print(f"{p.prog}: error: unknown robot {args.robot!r}; known: {', '.join(ROBOTS)}", file=sys.stderr)
-        return 2
-    if not sizes or min(sizes) < 1 or args.chunk < 1 or args.devices < 0 or args.repeats < 1:
-        print(f"{p.prog}: error: --sizes must be positive integers, --chunk and --repeats "
-              f"positive, --devices 0 (all) or positive", file=sys.stderr)
-        return 2
+    if args.robot not in robots.with_job("has_bench"):
+        raise command.UsageError(robots.unknown(args.robot))
+    if not sizes or min(sizes) < 1 or args.chunk < 1 or args.repeats < 1:
+        raise command.UsageError("--sizes must be positive integers, --chunk and --repeats positive")
+    problem = settings.device_problem(args.devices)
+    if problem:
+        raise command.UsageError(problem)
     for path in (args.json, args.plot):
         if path and not os.access(os.path.dirname(os.path.abspath(path)), os.W_OK):
-            print(f"{p.prog}: error: cannot write {path!r}", file=sys.stderr)
-            return 2
+            raise command.UsageError(f"cannot write {path!r}")
+    return args, sizes
 
-    from mjxbal import devices
 
-    try:  # one CPU device per core, as the sweep and experiments use
-        n_dev = devices.start(args.devices)
-    except ValueError as e:
-        print(f"{p.prog}: error: --devices: {e}", file=sys.stderr)
-        return 2
-    import jax  # no persistent compile cache here: the compile times are real
+def main(argv: Sequence[str] | None = None) -> int:
+    try:
+        args, sizes = checked(argv)
+        # no persistent compile cache here: the compile times are real
+        n_dev = command.start_jax(args.devices, compile_cache=False)
+    except (command.UsageError, ValueError) as e:
+        return command.fail(PROG, str(e))
+    import jax
 
     from mjxbal.bench import native
 
@@ -173,9 +139,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     best = max(rows, key=lambda r: r["ratio_mjx_over_native"])
     print(f"best ratio {best['ratio_mjx_over_native']:.3f} at batch {best['batch']}")
     if args.json:
-        from mjxbal.sweep.cli import versions
-        from mjxbal.sweep.output import write_json
-        write_json(args.json, {"robot": args.robot, "rows": rows, "versions": versions()})
+        from mjxbal.files import write_json
+        write_json(args.json, {"robot": args.robot, "rows": rows, "versions": command.versions()})
     if args.plot:
         plot(args.plot, args.robot, rows)
     return 0

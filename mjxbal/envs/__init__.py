@@ -1,48 +1,38 @@
-"""Robot environments: `make(name)` returns an env with pure `reset(key, params)` and
-`step(state, action, params)` methods (see `base.State`).
+"""Robot environments: `make(name)` returns an env that meets `contract.Env`, with pure
+`reset(key, task)` and `step(state, action, task)`.
 
-Importing this package does not import JAX or MuJoCo (`PushParams` and `State` load on
-first use), so that the command lines can check their arguments in a fraction of a
-second before paying for those imports."""
+Each env is a module here with a `make(**overrides)`, listed once in `ENVS`. Importing
+this package does not import JAX or MuJoCo (`PushTask` and `State` load on first use),
+so that the command lines can check their arguments in a fraction of a second before
+paying for those imports."""
 from __future__ import annotations
 
-from typing import Any, Callable
+import importlib
+from typing import Any
 
-_REGISTRY: dict[str, Callable[..., Any]] = {}
-
-
-def _ars(**overrides: Any) -> Any:
-    import dataclasses
-
-    from mjxbal.envs.ars import ArsConfig, ArsEnv
-    return ArsEnv(dataclasses.replace(ArsConfig(), **overrides))
-
-
-def _nao(**overrides: Any) -> Any:
-    import dataclasses
-
-    from mjxbal.envs.nao import NaoConfig, NaoEnv
-    return NaoEnv(dataclasses.replace(NaoConfig(), **overrides))
-
-
-_REGISTRY["ars"] = _ars
-_REGISTRY["nao"] = _nao
-ROBOTS: tuple[str, ...] = tuple(_REGISTRY)
+ENVS: dict[str, str] = {
+    "ars": "mjxbal.envs.ars",
+    "nao": "mjxbal.envs.nao",
+}
+ROBOTS: tuple[str, ...] = tuple(ENVS)
 
 
 def make(name: str, **config: Any) -> Any:
     """Build the env of robot `name`; keyword arguments override its config fields,
     e.g. `make("ars", episode_time=3.0)`."""
-    if name not in _REGISTRY:
+    if name not in ENVS:
         raise ValueError(f"unknown robot {name!r}; known: {', '.join(ROBOTS)}")
-    return _REGISTRY[name](**config)
+    return importlib.import_module(ENVS[name]).make(**config)
 
 
 def __getattr__(name: str) -> Any:
-    if name in ("PushParams", "State"):
-        from mjxbal.envs import base
-        return getattr(base, name)
+    if name == "PushTask":
+        from mjxbal.envs.push import PushTask
+        return PushTask
+    if name in ("State", "Env"):
+        from mjxbal.envs import contract
+        return getattr(contract, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-__all__ = ["ROBOTS", "PushParams", "State", "make"]
+__all__ = ["ENVS", "ROBOTS", "Env", "PushTask", "State", "make"]

@@ -13,7 +13,7 @@ the lean being the trunk's tilt from vertical.
 from __future__ import annotations
 
 import dataclasses
-import itertools
+from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -21,15 +21,14 @@ import mujoco
 import numpy as np
 
 from mjxbal.envs import ars_balance, base
-from mjxbal.envs.base import PushParams, State
+from mjxbal.envs.ars_layout import ARM_JOINTS, FEATURE_NAMES, arm_actions
+from mjxbal.envs.contract import State
+from mjxbal.envs.push import PushTask, apply_body_force, push_force
 
 LEG_JOINTS = ("hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
-ARM_JOINTS = ("shoulder_pitch", "shoulder_roll")
 SOLE_GEOMS = tuple(f"{side}_{part}" for side in ("left", "right")
                    for part in ("heel_in", "heel_out", "toe_in", "toe_out"))
 FORBIDDEN_FLOOR_GEOMS = ("left_hand", "right_hand", "left_knee", "right_knee", "torso", "head")
-FEATURE_NAMES = ("com_x", "com_y", "com_vel_x", "com_vel_y",
-                 "lean_fwd", "lean_left", "lean_rate_fwd", "lean_rate_left")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -58,19 +57,13 @@ class ArsConfig:
     gains: ars_balance.BalanceGains = ars_balance.BalanceGains()
 
 
-def _arm_actions() -> np.ndarray:
-    """The 9 discrete actions: shoulder pitch and roll directions in {-1, 0, +1}, the
-    same for both arms, so that the arms swing together in any vertical plane.
-    Action 0 is (0, 0): arms held, the baseline."""
-    combos = sorted(itertools.product((-1, 0, 1), repeat=2), key=lambda c: (c != (0, 0), c))
-    return np.array(combos, np.float32)
-
-
 class ArsEnv:
-    """The `ars` push-recovery env: `reset(key, params)` and `step(state, action, params)`
-    are pure; `params` is a `PushParams` (vmap over it for a grid of pushes)."""
+    """The `ars` push-recovery env (meets `contract.Env`): `reset(key, task)` and
+    `step(state, action, task)` are pure; `task` is a `PushTask` (vmap over it for a
+    grid of pushes)."""
 
     name = "ars"
+    metric_names = ("floor_contact",)
 
     def __init__(self, config: ArsConfig = ArsConfig()):
         self.config = config
@@ -79,7 +72,7 @@ class ArsEnv:
         self.dt = float(m.opt.timestep)
         self.n_substeps = int(round(config.control_dt / self.dt))
         self.max_steps = int(round(config.episode_time / config.control_dt))
-        self.actions = jnp.asarray(_arm_actions())
+        self.actions = jnp.asarray(np.array(arm_actions(), np.float32))
         self.num_actions = int(self.actions.shape[0])
         acts = np.asarray(self.actions)
         mirrored = acts * np.array([1.0, -1.0], np.float32)
@@ -122,6 +115,14 @@ class ArsEnv:
         mujoco.mj_forward(m, standing)
         self.standing = base.put_data(m, standing)
 
+    @property
+    def control_dt(self) -> float:
+        return self.config.control_dt
+
+    def default_task(self) -> PushTask:
+        """No push: the robot standing undisturbed."""
+        return PushTask.make()
+
     # ---- symmetry ------------------------------------------------------------
     def mirror(self, obs: jax.Array, action: jax.Array) -> tuple[jax.Array, jax.Array]:
         """The same transition seen in a mirror (y -> -y): the robot is laterally
@@ -163,10 +164,10 @@ class ArsEnv:
         return jnp.clip(ctrl, self.ctrl_low, self.ctrl_high)
 
     # ---- env API ---------------------------------------------------------------
-    def reset(self, key: jax.Array, params: PushParams) -> State:
+    def reset(self, key: jax.Array, task: PushTask) -> State:
         """Standing still, arms at the sides; with `config.init_noise`, leg joint angles
         perturbed by Gaussian noise drawn from `key`."""
-        del params
+        del task
         data = self.standing
         if self.config.init_noise > 0:
             noise = self.config.init_noise * jax.random.normal(key, (len(self.leg_qpos_adr),))
@@ -174,16 +175,16 @@ class ArsEnv:
                 qpos=data.qpos.at[self.leg_qpos_adr].add(noise)))
         zero = jnp.zeros((), jnp.float32)
         return State(data=data, obs=self.features(data), reward=zero, done=zero,
-                     failed=zero, step=jnp.zeros((), jnp.int32),
-                     info={"floor_contact": zero, "nonfinite": zero})
+                     failed=zero, nonfinite=zero, step=jnp.zeros((), jnp.int32),
+                     metrics={"floor_contact": zero})
 
-    def step(self, state: State, action: jax.Array, params: PushParams) -> State:
+    def step(self, state: State, action: jax.Array, task: PushTask) -> State:
         """One control period: hold the arm action, run the leg controller and the push
         at the physics rate, then score the new state."""
 
         def before(d, k):
             d = d.replace(ctrl=self._ctrl(d, action))
-            return base.apply_body_force(d, self.trunk, base.push_force(params, k, self.dt))
+            return apply_body_force(d, self.trunk, push_force(task, k, self.dt))
 
         data = base.substeps(self.model, state.data, self.n_substeps, before,
                              state.step * self.n_substeps)
@@ -203,7 +204,14 @@ class ArsEnv:
         step = state.step + 1
         failed = jnp.maximum(state.failed, failed_now.astype(jnp.float32))
         done = jnp.maximum(failed, (step >= self.max_steps).astype(jnp.float32))
-        info = {"floor_contact": jnp.maximum(state.info["floor_contact"], contact),
-                "nonfinite": jnp.maximum(state.info["nonfinite"], (~finite).astype(jnp.float32))}
         return State(data=data, obs=obs, reward=reward.astype(jnp.float32), done=done,
-                     failed=failed, step=step, info=info)
+                     failed=failed,
+                     nonfinite=jnp.maximum(state.nonfinite, (~finite).astype(jnp.float32)),
+                     step=step,
+                     metrics={"floor_contact": jnp.maximum(state.metrics["floor_contact"],
+                                                           contact)})
+
+
+def make(**overrides: Any) -> ArsEnv:
+    """The `ars` env; keyword arguments override `ArsConfig` fields."""
+    return ArsEnv(dataclasses.replace(ArsConfig(), **overrides))

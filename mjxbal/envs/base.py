@@ -1,8 +1,9 @@
-"""Pieces every mjxbal robot shares: the env State, model loading, substepping,
-the impulse pulse, centre-of-mass kinematics and floor-touch queries.
+"""Pieces every mjxbal robot's env shares: model loading, substepping, centre-of-mass
+kinematics and floor-touch queries (the State and the contract are in `contract`, the
+push in `push`).
 
 Everything here is a pure function of arrays (no hidden state), so an env built from
-it can be jitted, vmapped over its params and scanned over time.
+it can be jitted, vmapped over its tasks and scanned over time.
 """
 from __future__ import annotations
 
@@ -15,7 +16,6 @@ import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
-from flax import struct
 
 # mujoco.mjx tries to import the optional Warp (GPU) backend and prints a line when it
 # is absent; on a CPU box that is expected, so keep it out of users' terminals.
@@ -23,40 +23,6 @@ with contextlib.redirect_stdout(io.StringIO()):
     from mujoco import mjx
 
 from mjxbal import physics  # noqa: E402  (after the quiet mjx import)
-
-
-@struct.dataclass
-class State:
-    """One env's state: the MJX data plus what an agent sees and the episode's status.
-
-    `done` is 1.0 once the episode has ended (failure or time limit); `failed` is 1.0 when
-    it ended in a fall, a forbidden floor contact or a non-finite physics state.
-    """
-
-    data: mjx.Data
-    obs: jax.Array
-    reward: jax.Array
-    done: jax.Array
-    failed: jax.Array
-    step: jax.Array  # control steps taken in this episode (int32)
-    info: dict[str, Any] = struct.field(default_factory=dict)
-
-
-@struct.dataclass
-class PushParams:
-    """A horizontal push on the trunk: `impulse` N·s toward `direction` rad (0 = +x,
-    forward; pi/2 = +y, left), delivered as a constant force from `time` for `duration` s."""
-
-    direction: jax.Array
-    impulse: jax.Array
-    time: jax.Array
-    duration: jax.Array
-
-    @classmethod
-    def make(cls, direction: Any = 0.0, impulse: Any = 0.0, time: Any = 0.2,
-             duration: Any = 0.1) -> "PushParams":
-        f = lambda x: jnp.asarray(x, jnp.float32)  # noqa: E731
-        return cls(f(direction), f(impulse), f(time), f(duration))
 
 
 def asset_path(name: str) -> str:
@@ -87,26 +53,6 @@ def load_model(name: str) -> tuple[mujoco.MjModel, mjx.Model]:
     """The native model and its MJX copy for an asset file name."""
     mj_model = mujoco.MjModel.from_xml_path(asset_path(name))
     return mj_model, put_model(mj_model)
-
-
-def push_force(push: PushParams, physics_step: jax.Array, dt: float) -> jax.Array:
-    """World-frame force (3,) of the push pulse at an integer physics step.
-
-    The pulse covers a whole number of physics steps, and its force is scaled so that
-    force × (steps × dt) equals the commanded impulse exactly, whatever `duration` is.
-    """
-    start = jnp.round(push.time / dt).astype(jnp.int32)
-    n_steps = jnp.maximum(jnp.round(push.duration / dt).astype(jnp.int32), 1)
-    on = (physics_step >= start) & (physics_step < start + n_steps)
-    magnitude = push.impulse / (n_steps.astype(jnp.float32) * dt)
-    direction = jnp.stack([jnp.cos(push.direction), jnp.sin(push.direction), 0.0])
-    return jnp.where(on, magnitude, 0.0) * direction
-
-
-def apply_body_force(data: mjx.Data, body_id: int, force: jax.Array) -> mjx.Data:
-    """Set `xfrc_applied` so that `force` acts at the body's centre of mass."""
-    xfrc = jnp.zeros_like(data.xfrc_applied).at[body_id, :3].set(force)
-    return data.replace(xfrc_applied=xfrc)
 
 
 def substeps(model: mjx.Model, data: mjx.Data, n: int,

@@ -3,12 +3,14 @@ arms at the shoulder pitch joints (SPEC section 2; papers/nao-rounded-feet-dqn.t
 
 The observation is the paper's: [torso pitch (rad, + = leaning forward), gyro pitch
 rate (rad/s), shoulder pitch (rad)], read from the model's IMU and joint sensors.
-Two ways to command the arms, at the control period `control_dt`:
+Two ways to command the arms, at the control period `control_dt`, chosen by
+`NaoConfig.actions`:
 
-- `step(state, action, params)`: the DQN's discrete actions, 0 = arms 5 degrees back,
-  1 = arms 5 degrees forward (paper section 3.2.2), from the last commanded angle;
-- `step_target(state, target, params)`: a commanded shoulder angle (the ad-hoc
-  controller, or arms held still at pi/2).
+- "arm_steps" (default): `step(state, action, task)` takes the DQN's discrete actions,
+  0 = arms 5 degrees back, 1 = arms 5 degrees forward (paper section 3.2.2), from the
+  last commanded angle;
+- "shoulder_angle": `step` takes a commanded shoulder angle in rad (the ad-hoc
+  controller, or arms held still at pi/2); `step_target` does this in either mode.
 
 NAO's servos track the commanded angle; the command moves toward it at most at the
 motor's 8.3 rad/s, and the servo torque is limited to 1.33 N·m (in the MJCF).
@@ -17,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 from importlib import resources
+from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -24,11 +27,12 @@ import mujoco
 import numpy as np
 
 from mjxbal.envs import base, nao_sole
-from mjxbal.envs.base import PushParams, State
+from mjxbal.envs.contract import State
+from mjxbal.envs.push import PushTask, apply_body_force, push_force
 
 ARM_JOINTS = ("left_shoulder_pitch", "right_shoulder_pitch")
 ARMS_DOWN = 1.5708  # rad: NAO shoulder pitch with the arms beside the torso
-OBS_NAMES = ("torso_pitch", "pitch_rate", "shoulder_pitch")
+ACTION_MODES = ("arm_steps", "shoulder_angle")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -37,7 +41,7 @@ class NaoConfig:
     paper's (DQN); `fall_angle` is ours (the paper only says "an angle which cannot be
     recovered"): past 0.35 rad the arms' 2.7 N·m cannot stop the fall."""
 
-    control_dt: float = 0.086         # s; DQN: 200 actions in 17.3 s. Ad-hoc: 0.0516
+    control_dt: float = 0.086         # s; DQN: 200 actions in 17.3 s (ad-hoc: AdhocConfig.period)
     max_steps: int = 750              # control steps per episode
     fall_angle: float = 0.35          # rad of torso pitch: the episode is lost
     arm_step: float = float(np.deg2rad(5.0))  # rad per DQN action
@@ -45,6 +49,7 @@ class NaoConfig:
     init_rate: float = 0.05           # rad/s: the start's pitch-rate nudge is U(-a, a)
     reward_gyro: float = 0.0          # optional shaping: reward -= reward_gyro * |rate|
     peak_from_heel: float = nao_sole.DEFAULT_PEAK_FROM_HEEL  # where the sole is thickest
+    actions: str = "arm_steps"        # or "shoulder_angle" (see the module docstring)
 
 
 def _load(peak_from_heel: float) -> mujoco.MjModel:
@@ -67,16 +72,20 @@ def _load(peak_from_heel: float) -> mujoco.MjModel:
 
 
 class NaoEnv:
-    """The `nao` balance env: pure `reset(key, params)`, `step(state, action, params)`
-    and `step_target(state, target, params)`; `params` is a `PushParams` (zero impulse
-    for the paper's unperturbed task; vmap over it for a push sweep)."""
+    """The `nao` balance env (meets `contract.Env`): pure `reset(key, task)`,
+    `step(state, action, task)` and `step_target(state, target, task)`; `task` is a
+    `PushTask` (zero impulse for the paper's unperturbed task; vmap over it for a push
+    sweep)."""
 
     name = "nao"
-    num_actions = 2
     observation_size = 3
+    metric_names: tuple[str, ...] = ()
 
     def __init__(self, config: NaoConfig = NaoConfig()):
+        if config.actions not in ACTION_MODES:
+            raise ValueError(f"actions must be one of {ACTION_MODES}, got {config.actions!r}")
         self.config = config
+        self.num_actions = 2 if config.actions == "arm_steps" else 0
         m = _load(config.peak_from_heel)
         self.mj_model = m
         self.model = base.put_model(m)
@@ -104,6 +113,14 @@ class NaoEnv:
         self.standing = base.put_data(m, d)
         self.total_mass = float(m.body_subtreemass[self.torso])
 
+    @property
+    def control_dt(self) -> float:
+        return self.config.control_dt
+
+    def default_task(self) -> PushTask:
+        """No push: the paper's task."""
+        return PushTask.make()
+
     # ---- sensing ---------------------------------------------------------------
     def observe(self, data) -> jax.Array:
         """[torso pitch, pitch rate, shoulder pitch] from the model's sensors."""
@@ -114,29 +131,31 @@ class NaoEnv:
         return jnp.stack([pitch, rate, shoulder])
 
     # ---- env API ---------------------------------------------------------------
-    def reset(self, key: jax.Array, params: PushParams) -> State:
+    def reset(self, key: jax.Array, task: PushTask) -> State:
         """The paper's start: standing on the sole's thickest point, arms down, with a
         pitch-rate nudge U(-init_rate, init_rate) drawn from `key` (the real robot's
         small disturbances, which make it fall "randomly forwards or backwards")."""
-        del params
+        del task
         rate = self.config.init_rate * jax.random.uniform(key, (), minval=-1.0, maxval=1.0)
         data = self.standing
         data = data.replace(qvel=data.qvel.at[self.pitch_dof].set(rate))
         obs = jnp.stack([jnp.zeros(()), rate, jnp.asarray(ARMS_DOWN)]).astype(jnp.float32)
         zero = jnp.zeros((), jnp.float32)
-        return State(data=data, obs=obs, reward=zero, done=zero, failed=zero,
+        return State(data=data, obs=obs, reward=zero, done=zero, failed=zero, nonfinite=zero,
                      step=jnp.zeros((), jnp.int32),
-                     info={"target": jnp.asarray(ARMS_DOWN, jnp.float32),
-                           "nonfinite": zero})
+                     info={"target": jnp.asarray(ARMS_DOWN, jnp.float32)})
 
-    def step(self, state: State, action: jax.Array, params: PushParams) -> State:
-        """One DQN action: 0 moves the commanded shoulder angle 5 degrees back (+),
-        1 moves it 5 degrees forward (-), within the joint's range."""
+    def step(self, state: State, action: jax.Array, task: PushTask) -> State:
+        """One control period. "arm_steps": action 0 moves the commanded shoulder angle
+        5 degrees back (+), 1 moves it 5 degrees forward (-), within the joint's range;
+        "shoulder_angle": `action` is the commanded angle."""
+        if self.config.actions == "shoulder_angle":
+            return self.step_target(state, action, task)
         delta = jnp.where(action == 0, self.config.arm_step, -self.config.arm_step)
         target = jnp.clip(state.info["target"] + delta, self.joint_low, self.joint_high)
-        return self.step_target(state, target, params)
+        return self.step_target(state, target, task)
 
-    def step_target(self, state: State, target: jax.Array, params: PushParams) -> State:
+    def step_target(self, state: State, target: jax.Array, task: PushTask) -> State:
         """One control period with the shoulders commanded to `target` rad."""
         target = jnp.clip(target, self.joint_low, self.joint_high)
         max_move = self.config.shoulder_speed * self.dt
@@ -144,7 +163,7 @@ class NaoEnv:
         def before(d, k):
             ctrl = d.ctrl + jnp.clip(target - d.ctrl, -max_move, max_move)
             d = d.replace(ctrl=ctrl)
-            return base.apply_body_force(d, self.torso, base.push_force(params, k, self.dt))
+            return apply_body_force(d, self.torso, push_force(task, k, self.dt))
 
         data = base.substeps(self.model, state.data, self.n_substeps, before,
                              state.step * self.n_substeps)
@@ -156,7 +175,12 @@ class NaoEnv:
         step = state.step + 1
         failed = jnp.maximum(state.failed, failed_now.astype(jnp.float32))
         done = jnp.maximum(failed, (step >= self.max_steps).astype(jnp.float32))
-        info = {"target": target.astype(jnp.float32),
-                "nonfinite": jnp.maximum(state.info["nonfinite"], (~finite).astype(jnp.float32))}
         return State(data=data, obs=obs.astype(jnp.float32), reward=reward.astype(jnp.float32),
-                     done=done, failed=failed, step=step, info=info)
+                     done=done, failed=failed,
+                     nonfinite=jnp.maximum(state.nonfinite, (~finite).astype(jnp.float32)),
+                     step=step, info={"target": target.astype(jnp.float32)})
+
+
+def make(**overrides: Any) -> NaoEnv:
+    """The `nao` env; keyword arguments override `NaoConfig` fields."""
+    return NaoEnv(dataclasses.replace(NaoConfig(), **overrides))

@@ -77,11 +77,3 @@ def parts(peak_x: float, peak_from_heel: float = DEFAULT_PEAK_FROM_HEEL,
     rows = [np.stack([x + peak_x, np.full_like(x, y), -t], axis=1)
             for y in (-width / 2, width / 2)]
     return float(radius), centre, np.concatenate(rows)
-
-
-def mjcf_text(peak_x: float, peak_from_heel: float = DEFAULT_PEAK_FROM_HEEL
-              ) -> tuple[str, str, str]:
-    """(sphere size, sphere pos, mesh vertex) attribute text as in `assets/nao.xml`."""
-    radius, centre, verts = parts(peak_x, peak_from_heel)
-    fmt = lambda a: " ".join(f"{v:.5f}" for v in np.ravel(a))
-    return f"{radius:.5f}", fmt(centre), fmt(verts)

@@ -1,80 +1,72 @@
-"""`python -m mjxbal.experiments ROBOT`: the figures and numbers of a robot's paper."""
+"""`python -m mjxbal.experiments ROBOT`: the figures and numbers of a robot's paper. The
+flags after ROBOT are that robot's study settings (`ROBOT --help` lists them)."""
 from __future__ import annotations
 
+import argparse
+import dataclasses
 import os
-import sys
 import time
 from collections.abc import Sequence
+from typing import Any
 
-from mjxbal.sweep.cli import OneLineParser
+from mjxbal import command, robots
 
-EXPERIMENTS = ("nao",)
-PARTS = ("paper", "soles", "variants")
+PROG = "python -m mjxbal.experiments"
 
 
-def parser() -> OneLineParser:
-    p = OneLineParser(prog="python -m mjxbal.experiments",
-                      description="Reproduce a paper's figures (PNG) and numbers (CSV/JSON).")
-    p.add_argument("robot", help=f"one of: {', '.join(EXPERIMENTS)}")
-    p.add_argument("--seeds", type=int, default=32, help="DQN runs per setting (default 32)")
-    p.add_argument("--episodes", type=int, default=100, help="training episodes per run")
-    p.add_argument("--max-steps", type=int, default=6000, help="control-step budget per run")
-    p.add_argument("--parts", default=",".join(PARTS),
-                   help=f"comma-separated subset of {','.join(PARTS)}")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--devices", type=int, default=0,
-                   help="JAX devices to spread the runs over (default 0: all; on a CPU, one per core)")
+def _robot(argv: Sequence[str] | None) -> str:
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("robot", nargs="?", default=None)
+    name = pre.parse_known_args(argv)[0].robot
+    known = robots.with_job("study_settings")
+    if name is None or name.startswith("-"):
+        raise command.UsageError(f"name a robot: one of {', '.join(known)}")
+    if name not in known:
+        raise command.UsageError(f"no experiments for robot {name!r}; known: {', '.join(known)}")
+    return name
+
+
+def parser(robot: str) -> argparse.ArgumentParser:
+    p = command.OneLineParser(prog=PROG, description="Reproduce a paper's figures (PNG) "
+                              "and numbers (CSV/JSON).")
+    p.add_argument("robot", help=f"one of: {', '.join(robots.with_job('study_settings'))}")
     p.add_argument("--out", default=None, help="output folder (default results/experiments/ROBOT)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue an interrupted study from the checkpoint in --out")
+    command.add_settings_flags(p, robots.get(robot).study_settings)
     return p
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    p = parser()
-    args = p.parse_args(argv)
-    parts = tuple(x for x in args.parts.split(",") if x)
-    problems = []
-    if args.robot not in EXPERIMENTS:
-        problems.append(f"no experiments for robot {args.robot!r}; known: {', '.join(EXPERIMENTS)}")
-    for name in ("seeds", "episodes", "max_steps"):
-        if getattr(args, name) < 1:
-            problems.append(f"--{name.replace('_', '-')} must be a positive integer")
-    if args.devices < 0:
-        problems.append(f"--devices must be 0 (all) or positive, got {args.devices}")
-    if not parts or any(x not in PARTS for x in parts):
-        problems.append(f"--parts must be a comma-separated subset of {','.join(PARTS)}")
-    out = args.out or os.path.join("results", "experiments", args.robot)
-    try:
-        os.makedirs(out, exist_ok=True)
-    except OSError as e:
-        problems.append(f"cannot write to --out {out!r}: {e.strerror or e}")
-    if problems:
-        print(f"{p.prog}: error: {problems[0]}", file=sys.stderr)
-        return 2
+def checked(argv: Sequence[str] | None) -> tuple[str, argparse.Namespace, Any]:
+    """(robot, parsed flags, resolved settings); UsageError on bad input."""
+    robot = _robot(argv)
+    args, settings = command.parse_settings(parser(robot), argv,
+                                            robots.get(robot).study_settings,
+                                            os.path.join("results", "experiments", robot))
+    return robot, args, settings
 
-    from mjxbal import compile_cache, devices
-    from mjxbal.experiments import nao_report, nao_study
 
-    try:  # one CPU device per core: each runs its share of the runs on its own core
-        n_dev = devices.start(args.devices)
-    except ValueError as e:
-        print(f"{p.prog}: error: --devices: {e}", file=sys.stderr)
-        return 2
-    compile_cache.enable()
+def run_study(robot: str, settings: Any, args: argparse.Namespace, log: command.Log) -> str:
+    """The robot's study through the runner (checkpointed), then its report."""
+    from mjxbal.runner.checkpoint import Checkpoint
+    from mjxbal.runner.pieces import Runner
+
     t0 = time.perf_counter()
-
-    def log(msg: str) -> None:
-        print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr, flush=True)
-
-    settings = nao_study.StudySettings(seeds=args.seeds, episodes=args.episodes,
-                                       max_steps=args.max_steps, seed=args.seed, parts=parts,
-                                       devices=n_dev)
-    result = nao_study.run(settings, log)
+    stamp = dataclasses.asdict(settings) | {"robot": robot, "job": "experiments"}
+    checkpoint = Checkpoint(os.path.join(args.out, ".checkpoint"), stamp, command.versions(),
+                            args.resume)
+    result = robots.part(robot, "study").run(settings, Runner(checkpoint, log))
     wall = time.perf_counter() - t0
-    payload = nao_report.write(result, out, {"wall": round(wall, 1)})
-    for section in ("adhoc", "dqn", "snapshots", "soles", "variants"):
-        if section in payload:
-            print(f"== {section}")
-            for name, row in payload[section].items():
-                print(f"  {name}: {row}")
-    print(f"wall {wall:.1f} s; wrote {out}/nao_study.json, CSVs and PNGs")
-    return 0
+    report = robots.part(robot, "report")
+    payload = report.write(result, args.out, {"wall": round(wall, 1)})
+    checkpoint.remove()
+    return f"{report.summary(payload)}\nwall {wall:.1f} s; wrote {args.out}/ (JSON, CSVs, PNGs)"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    try:
+        robot, args, settings = checked(argv)
+    except command.UsageError as e:
+        return command.fail(PROG, str(e))
+    return command.run_job(PROG, settings.devices, lambda n_dev, log: run_study(
+        robot, dataclasses.replace(settings, devices=n_dev), args, log))

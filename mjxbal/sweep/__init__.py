@@ -1,1 +1,1 @@
-"""The impulse sweep: `python -m mjxbal.sweep --robot NAME` (see `cli`)."""
+"""The impulse sweep's command line: `python -m mjxbal.sweep --robot NAME` (see `cli`)."""

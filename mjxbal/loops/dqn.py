@@ -1,7 +1,8 @@
-"""A whole DQN training run on one env as a single `lax.scan`, and a greedy rollout.
+"""A whole DQN training run on one env as a single `lax.scan`, in resumable segments,
+for one run or a sharded group of runs, and the greedy rollout of a trained net.
 
-The env is anything with `reset(key, params)`, `step(state, action, params)`,
-`num_actions` and `observation_size` whose State has `obs/reward/done/failed/step`.
+The env is any `envs.contract.Env` with discrete actions; `task` is its per-episode
+task (the same every episode of a run); `params` are always network weights.
 An ended episode restarts inside the scan from a fresh reset state. Once
 `max_episodes` episodes have ended the run freezes (every later step is a masked
 no-op; only the replay memory, never read again, is left unmasked), so that runs
@@ -9,20 +10,24 @@ vmapped over seeds and `eps0` each see exactly `max_episodes` episodes although 
 episodes differ in length. Close over or mark static `env`, `config`,
 `num_steps`, `max_episodes` and `snapshot_steps` to jit; vmap over `key` and `eps0`:
 
-    train = functools.partial(train_dqn, env, config, params=env_params,
+    train = functools.partial(train_dqn, env, config, task=env.default_task(),
                               num_steps=5000, max_episodes=300)
     runs = jax.jit(jax.vmap(train))(jax.random.split(key, 4), jnp.array([1., 1., .5, .5]))
 """
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from flax import struct
 
 from mjxbal.agents import dqn
 from mjxbal.agents.dqn import DQNConfig, DQNState
+from mjxbal.batching import sharded_vmap, tree_where
+from mjxbal.loops.rollout import Policy, Trace, memoryless, rollout
 
 
 @struct.dataclass
@@ -53,7 +58,7 @@ SNAPSHOT_STEPS = (500, 1000, 1500, 2000)  # the paper's Figure 8
 
 
 @struct.dataclass
-class _Carry:
+class TrainCarry:
     """A training run in progress (a pytree: checkpoint it, resume it)."""
 
     env_state: Any
@@ -68,18 +73,14 @@ class _Carry:
     last_loss: jax.Array
 
 
-def _where_tree(cond: jax.Array, a: Any, b: Any) -> Any:
-    return jax.tree.map(lambda x, y: jnp.where(cond, x, y), a, b)
-
-
-def _train_step(env: Any, config: DQNConfig, env_params: Any, snap_at: jax.Array,
-                max_episodes: int, c: _Carry, key: jax.Array) -> _Carry:
+def _train_step(env: Any, config: DQNConfig, task: Any, snap_at: jax.Array,
+                max_episodes: int, c: TrainCarry, key: jax.Array) -> TrainCarry:
     """One control step: act, step the env, learn, record, restart the episode if it
     ended."""
     k_act, k_reset = jax.random.split(key)
     obs = c.env_state.obs
     action = dqn.act(config, c.agent, obs, k_act)
-    nxt = env.step(c.env_state, action, env_params)
+    nxt = env.step(c.env_state, action, task)
     terminal = nxt.done if config.terminal_on_timeout else nxt.failed
     agent, loss = dqn.update(config, c.agent, obs, action, nxt.reward, nxt.obs,
                              terminal, nxt.done)
@@ -96,7 +97,7 @@ def _train_step(env: Any, config: DQNConfig, env_params: Any, snap_at: jax.Array
         return jnp.where(hit.reshape(hit.shape + (1,) * new.ndim), new[None], old)
 
     snapshots = jax.tree.map(snap, c.snapshots, agent.params)
-    env_state = jax.lax.cond(done, lambda: env.reset(k_reset, env_params), lambda: nxt)
+    env_state = jax.lax.cond(done, lambda: env.reset(k_reset, task), lambda: nxt)
     last_loss = jnp.where(agent.updates > c.agent.updates, loss, c.last_loss)
     return c.replace(env_state=env_state, agent=agent, env_steps=env_steps,
                      episodes_done=c.episodes_done + done.astype(jnp.int32),
@@ -104,16 +105,16 @@ def _train_step(env: Any, config: DQNConfig, env_params: Any, snap_at: jax.Array
                      last_loss=last_loss)
 
 
-def train_start(env: Any, config: DQNConfig, key: jax.Array, eps0: Any, params: Any,
-                max_episodes: int, snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> _Carry:
+def train_start(env: Any, config: DQNConfig, key: jax.Array, eps0: Any, task: Any,
+                max_episodes: int, snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> TrainCarry:
     """A fresh learner at the start of its first episode. `eps0` is a `dqn.Hyper` or
     the exploration rate of episode 0 (every other hyperparameter from `config`)."""
     k_env, k_agent, k_loop = jax.random.split(key, 3)
     agent = dqn.init(config, env.observation_size, env.num_actions, k_agent, eps0)
     num_snaps = len(snapshot_steps)
     zero = jnp.zeros((), jnp.int32)
-    return _Carry(
-        env_state=env.reset(k_env, params), agent=agent, loop_key=k_loop, tick=zero,
+    return TrainCarry(
+        env_state=env.reset(k_env, task), agent=agent, loop_key=k_loop, tick=zero,
         env_steps=zero, episodes_done=zero,
         lengths=jnp.zeros(max_episodes, jnp.int32),
         failed=jnp.zeros(max_episodes, jnp.float32),
@@ -122,27 +123,27 @@ def train_start(env: Any, config: DQNConfig, key: jax.Array, eps0: Any, params: 
         last_loss=jnp.full((), jnp.nan, jnp.float32))
 
 
-def train_segment(env: Any, config: DQNConfig, carry: _Carry, params: Any, num_steps: int,
-                  max_episodes: int, snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> _Carry:
+def train_segment(env: Any, config: DQNConfig, carry: TrainCarry, task: Any, num_steps: int,
+                  max_episodes: int, snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> TrainCarry:
     """`num_steps` more control steps (masked no-ops once `max_episodes` episodes have
     ended). Step t draws its randomness from `fold_in(loop_key, t)`, so a run split into
     segments of any length gives the same result as one long scan."""
     snap_at = jnp.asarray(snapshot_steps, jnp.int32).reshape(-1)
 
-    def body(c: _Carry, _: None) -> tuple[_Carry, None]:
+    def body(c: TrainCarry, _: None) -> tuple[TrainCarry, None]:
         k = jax.random.fold_in(c.loop_key, c.tick)
         # Freeze by selection once max_episodes have ended. The replay memory is exempt
         # (nothing reads it after that): under vmap a cond or select over it would copy
-        # the whole memory every step, which made a 4-run batch about 7x slower.
-        new = _train_step(env, config, params, snap_at, max_episodes, c, k)
-        out = _where_tree(c.episodes_done < max_episodes, new, c)
+        # the whole memory every step.
+        new = _train_step(env, config, task, snap_at, max_episodes, c, k)
+        out = tree_where(c.episodes_done < max_episodes, new, c)
         out = out.replace(agent=out.agent.replace(buffer=new.agent.buffer), tick=c.tick + 1)
         return out, None
 
     return jax.lax.scan(body, carry, None, length=num_steps)[0]
 
 
-def train_result(carry: _Carry, snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> DQNRun:
+def train_result(carry: TrainCarry, snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> DQNRun:
     """The `DQNRun` of a (possibly unfinished) training carry."""
     c = carry
     snap_at = jnp.asarray(snapshot_steps, jnp.int32).reshape(-1)
@@ -157,49 +158,56 @@ def train_result(carry: _Carry, snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS
                   snapshot_reached=reached, snapshot_steps=tuple(snapshot_steps))
 
 
-def train_dqn(env: Any, config: DQNConfig, key: jax.Array, eps0: Any, params: Any,
+def train_dqn(env: Any, config: DQNConfig, key: jax.Array, eps0: Any, task: Any,
               num_steps: int, max_episodes: int,
               snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> DQNRun:
-    """Train a fresh DQN on `env` (with per-episode `params`, the same every episode)
-    for `num_steps` control steps or until `max_episodes` episodes have ended,
-    whichever comes first; later steps are masked no-ops. Jittable with everything but
-    `key`, `eps0` and `params` static; vmappable over `key` and `eps0` (a number or a
+    """Train a fresh DQN on `env` (with `task`, the same every episode) for `num_steps`
+    control steps or until `max_episodes` episodes have ended, whichever comes first;
+    later steps are masked no-ops. Jittable with everything but `key`, `eps0` and
+    `task` static; vmappable over `key` and `eps0` (a number or a
     `dqn.Hyper`). The same as `train_start`, then `train_segment`s, then `train_result`."""
-    carry = train_start(env, config, key, eps0, params, max_episodes, snapshot_steps)
-    carry = train_segment(env, config, carry, params, num_steps, max_episodes, snapshot_steps)
+    carry = train_start(env, config, key, eps0, task, max_episodes, snapshot_steps)
+    carry = train_segment(env, config, carry, task, num_steps, max_episodes, snapshot_steps)
     return train_result(carry, snapshot_steps)
 
 
-@struct.dataclass
-class GreedyTrace:
-    """A greedy rollout: `obs[t]` is what the policy saw before its t-th action and
-    `actions[t]` that action; after the episode ended both are masked (the last obs
-    repeats, actions are -1). `end_step` is the control step at which it ended, or
-    num_steps; `failed` says whether it ended in a fall; `nonfinite` whether the env
-    reported a non-finite physics state (0 for an env that reports none)."""
-
-    obs: jax.Array
-    actions: jax.Array
-    end_step: jax.Array
-    failed: jax.Array
-    nonfinite: jax.Array
+def greedy_policy(config: DQNConfig, params: Any) -> Policy:
+    """argmax_a Q(obs, a) of the net with weights `params`."""
+    return memoryless(lambda obs: dqn.greedy(config, params, obs))
 
 
-def evaluate_greedy(env: Any, config: DQNConfig, params: Any, key: jax.Array,
-                    env_params: Any, num_steps: int) -> GreedyTrace:
-    """Run the greedy policy of online `params` from `env.reset(key, env_params)` for
-    `num_steps` control steps, without restarting after the episode ends."""
+def greedy_rollout(env: Any, config: DQNConfig, params: Any, key: jax.Array, task: Any,
+                   num_steps: int, keep_steps: bool = True) -> Trace:
+    """The greedy policy of the net `params` for `num_steps` control steps from
+    `env.reset(key, task)` (see `rollout.rollout`)."""
+    return rollout(env, greedy_policy(config, params), key, task, num_steps, keep_steps)
 
-    def body(s: Any, _: None) -> tuple[Any, tuple[jax.Array, jax.Array]]:
-        ended = s.done > 0
-        action = dqn.greedy(config, params, s.obs)
-        nxt = _where_tree(ended, s, env.step(s, action, env_params))
-        return nxt, (s.obs, jnp.where(ended, -1, action))
 
-    final, (obs, actions) = jax.lax.scan(body, env.reset(key, env_params), None,
-                                         length=num_steps)
-    ended = final.done > 0
-    end_step = jnp.where(ended, final.step, num_steps).astype(jnp.int32)
-    return GreedyTrace(obs=obs, actions=actions, end_step=end_step,
-                       failed=jnp.where(ended, final.failed, 0.0),
-                       nonfinite=jnp.asarray(final.info.get("nonfinite", 0.0), jnp.float32))
+# ---- groups of runs: one sharded, vmapped program, run in segments ---------------------
+def group_start(env: Any, config: DQNConfig, task: Any, max_episodes: int, rows: int,
+                devices: int = 0, snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> Any:
+    """A function (keys (rows,), hypers: a batched `dqn.Hyper`) -> the batched carry of
+    `rows` fresh runs, spread over `devices` JAX devices (0: all)."""
+    one = functools.partial(train_start, env, config, task=task, max_episodes=max_episodes,
+                            snapshot_steps=snapshot_steps)
+    return sharded_vmap(one, rows, devices)
+
+
+def group_segment(env: Any, config: DQNConfig, task: Any, num_steps: int, max_episodes: int,
+                  rows: int, devices: int = 0,
+                  snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> Any:
+    """A function batched carry -> the carry `num_steps` control steps later, every run
+    of the group at once (runs that have their episodes stay frozen)."""
+    one = functools.partial(train_segment, env, config, task=task, num_steps=num_steps,
+                            max_episodes=max_episodes, snapshot_steps=snapshot_steps)
+    return sharded_vmap(one, rows, devices)
+
+
+def group_finished(carry: TrainCarry, max_episodes: int) -> bool:
+    """Whether every run of a batched carry has ended `max_episodes` episodes."""
+    return bool(np.asarray(carry.episodes_done).min() >= max_episodes)
+
+
+def group_result(carry: TrainCarry, snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> DQNRun:
+    """`train_result` of every run of a batched carry."""
+    return jax.vmap(functools.partial(train_result, snapshot_steps=snapshot_steps))(carry)

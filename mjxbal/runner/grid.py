@@ -5,6 +5,8 @@ from typing import Any
 
 import numpy as np
 
+from mjxbal.settings import impulse_count
+
 
 def directions(n: int) -> np.ndarray:
     """`n` push directions evenly spaced over the circle, in degrees from +x (forward),
@@ -14,21 +16,20 @@ def directions(n: int) -> np.ndarray:
 
 def impulses(resolution: float, max_impulse: float) -> np.ndarray:
     """Impulse magnitudes resolution, 2·resolution, ... up to max_impulse, in N·s."""
-    count = int(np.floor(max_impulse / resolution + 1e-9))
-    return resolution * np.arange(1, count + 1)
+    return resolution * np.arange(1, impulse_count(resolution, max_impulse) + 1)
 
 
 def push_cells(dirs_deg: np.ndarray, impulse_values: np.ndarray) -> Any:
-    """The grid as one batched `PushParams`, direction-major: row i * len(impulses) + j
+    """The grid as one batched `PushTask`, direction-major: row i * len(impulses) + j
     pushes toward dirs_deg[i] with impulse_values[j] (what `largest_survived` reshapes)."""
     import jax
     import jax.numpy as jnp
 
-    from mjxbal.envs.base import PushParams
+    from mjxbal.envs.push import PushTask
 
     d_rad = np.repeat(np.deg2rad(dirs_deg), len(impulse_values)).astype(np.float32)
     j_all = np.tile(impulse_values, len(dirs_deg)).astype(np.float32)
-    return jax.vmap(PushParams.make)(jnp.asarray(d_rad), jnp.asarray(j_all))
+    return jax.vmap(PushTask.make)(jnp.asarray(d_rad), jnp.asarray(j_all))
 
 
 def largest_survived(survived: np.ndarray, impulse_values: np.ndarray) -> np.ndarray:

@@ -1,0 +1,138 @@
+"""What every mjxbal command line shares: a parser that answers bad input in one line
+(exit code 2), flags built from a settings dataclass, the output-folder check, version
+info, the log helper, and the start of JAX (devices, compile cache). Importing this
+module does not import JAX: arguments are checked before that cost is paid."""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import platform
+import sys
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from mjxbal import settings as settings_mod
+
+Log = Callable[[str], None]
+
+
+class UsageError(Exception):
+    """Bad input: reported as one line, exit code 2."""
+
+
+class Refused(Exception):
+    """A job that cannot go on as asked (e.g. a checkpoint it may not resume from):
+    reported as one line, exit code 2."""
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse whose bad input raises `UsageError` (one line, no usage dump), so that a
+    command's `main` returns 2 to the shell or to a caller in Python alike."""
+
+    def error(self, message: str):  # type: ignore[override]
+        raise UsageError(f"{message} (see --help)")
+
+
+def fail(prog: str, message: str) -> int:
+    """Print the one-line error and return the exit code for bad input."""
+    print(f"{prog}: error: {message}", file=sys.stderr)
+    return 2
+
+
+def _csv_tuple(text: str) -> tuple[str, ...]:
+    return tuple(x.strip() for x in text.split(",") if x.strip())
+
+
+def add_settings_flags(parser: argparse.ArgumentParser, cls: type) -> None:
+    """One flag per field of the settings dataclass `cls` made with `settings.flag`,
+    with its default and help; a tuple field is a comma-separated list."""
+    for f in dataclasses.fields(cls):
+        if "help" not in f.metadata:
+            continue
+        kind = type(f.default)
+        convert = _csv_tuple if kind is tuple else kind
+        shown = ",".join(f.default) if kind is tuple else f.default
+        parser.add_argument("--" + f.name.replace("_", "-"), dest=f.name, type=convert,
+                            default=f.default, help=f"{f.metadata['help']} (default {shown})")
+
+
+def settings_from(args: argparse.Namespace, cls: type) -> Any:
+    """The settings dataclass filled from the parsed flags."""
+    names = [f.name for f in dataclasses.fields(cls) if "help" in f.metadata]
+    return cls(**{n: getattr(args, n) for n in names})
+
+
+def parse_settings(parser: argparse.ArgumentParser, argv: Sequence[str] | None, cls: type,
+                   default_out: str) -> tuple[argparse.Namespace, Any]:
+    """Parse `argv` (with an --out flag), fill the settings dataclass `cls`, run its
+    checks and check --out (default `default_out`) is writable. Returns the flags and
+    the resolved settings; UsageError with the first problem."""
+    args = parser.parse_args(argv)
+    args.out = args.out or default_out
+    found = settings_from(args, cls)
+    problems = settings_mod.problems(found)
+    if problems:
+        raise UsageError(problems[0])
+    check_writable(args.out)
+    return args, found.resolved()
+
+
+def run_job(prog: str, devices: int, job: Callable[[int, Log], str]) -> int:
+    """Start JAX on `devices` (0: all), run `job(device count, log)` and print what it
+    returns; a device count JAX cannot give or a `Refused` job is one line and exit 2."""
+    try:
+        n_dev = start_jax(devices)
+    except ValueError as e:
+        return fail(prog, f"--devices: {e}")
+    try:
+        print(job(n_dev, logger(time.perf_counter())))
+    except Refused as e:
+        return fail(prog, str(e))
+    return 0
+
+
+def check_writable(folder: str) -> None:
+    """Make `folder` and check a file can be written there; UsageError if not."""
+    try:
+        os.makedirs(folder, exist_ok=True)
+        probe = os.path.join(folder, ".write-test")
+        with open(probe, "w"):
+            pass
+        os.unlink(probe)
+    except OSError as e:
+        raise UsageError(f"cannot write to --out {folder!r}: {e.strerror or e}") from None
+
+
+def versions() -> dict[str, str]:
+    """Versions of Python and of the packages a result depends on."""
+    import importlib.metadata as md
+
+    out = {"python": platform.python_version()}
+    for pkg in ("jax", "jaxlib", "mujoco", "mujoco-mjx", "flax", "optax", "mjxbal"):
+        try:
+            out[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
+
+
+def logger(t0: float) -> Log:
+    """Progress lines on stderr, stamped with the seconds since `t0`."""
+    def log(msg: str) -> None:
+        print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr, flush=True)
+    return log
+
+
+def start_jax(requested_devices: int, compile_cache: bool = True) -> int:
+    """Start JAX for a command line: one CPU device per core, `requested_devices` (0:
+    all) checked against what JAX sees (ValueError with a one-line reason), and the
+    persistent compile cache unless told not to. Returns the device count to use."""
+    from mjxbal import compile_cache as cache
+    from mjxbal import devices
+
+    n_dev = devices.start(requested_devices)
+    if compile_cache:
+        cache.enable()
+    return n_dev

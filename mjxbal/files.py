@@ -1,0 +1,55 @@
+"""Writing results: every file goes to a temporary name in its folder and is renamed
+into place, so that a crash never leaves a half-written result. CSV, JSON and PNG
+figures all go through `atomic_write`."""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import tempfile
+from typing import Any, Sequence
+
+
+def atomic_write(path: str, data: bytes) -> None:
+    """Write `data` to `path` through a temporary file in the same folder + rename."""
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.basename(path))
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_csv(path: str, rows: Sequence[dict[str, Any]]) -> None:
+    """Rows of one shape as CSV, the first row's keys as the header."""
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    writer.writeheader()
+    writer.writerows(rows)
+    atomic_write(path, buf.getvalue().encode())
+
+
+def write_json(path: str, payload: dict[str, Any]) -> None:
+    atomic_write(path, (json.dumps(payload, indent=2) + "\n").encode())
+
+
+def pyplot() -> Any:
+    """matplotlib's pyplot on the Agg backend (no screen needed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def save_figure(fig: Any, path: str, dpi: int = 110) -> None:
+    """Write a matplotlib figure as PNG, atomically, and close it."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
+    pyplot().close(fig)
+    atomic_write(path, buf.getvalue())

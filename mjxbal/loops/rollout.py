@@ -1,0 +1,97 @@
+"""One rollout for every evaluation: `rollout(env, policy, key, task, num_steps)` runs
+an episode of any policy (learned or scripted) and returns one `Trace` type.
+
+A policy is `act(memory, obs, key) -> (action, memory)` from `init(obs)`: a greedy
+Q-table, a DQN's net, the ad-hoc arm controller (whose memory is the last torso angle)
+or a constant. Once the episode has ended the env state is frozen, so a trace's final
+state is the state the episode ended in."""
+from __future__ import annotations
+
+from typing import Any, Callable, NamedTuple
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from mjxbal.batching import tree_where
+
+
+def _no_memory(obs: jax.Array) -> tuple:
+    del obs
+    return ()
+
+
+class Policy(NamedTuple):
+    """`act(memory, obs, key) -> (action, memory)`, starting from `memory = init(obs)`
+    (any pytree; `()` for a policy without memory)."""
+
+    act: Callable[[Any, jax.Array, jax.Array], tuple[jax.Array, Any]]
+    init: Callable[[jax.Array], Any] = _no_memory
+
+
+def memoryless(choose: Callable[[jax.Array], jax.Array]) -> Policy:
+    """A policy that picks its action from the observation alone."""
+    return Policy(act=lambda memory, obs, key: (choose(obs), memory))
+
+
+def constant(action: Any) -> Policy:
+    """The same action throughout (e.g. action 0, the env's "do nothing")."""
+    return memoryless(lambda obs: jnp.asarray(action))
+
+
+def either(flag: jax.Array, when_true: Policy, when_false: Policy) -> Policy:
+    """`when_true` where the traced `flag` holds, else `when_false`: both are computed,
+    so a baseline and a learned policy vmapped over `flag` share one compiled program."""
+    def act(memory, obs, key):
+        a, m_a = when_true.act(memory[0], obs, key)
+        b, m_b = when_false.act(memory[1], obs, key)
+        return jnp.where(flag, a, b), (m_a, m_b)
+
+    return Policy(act=act, init=lambda obs: (when_true.init(obs), when_false.init(obs)))
+
+
+@struct.dataclass
+class Trace:
+    """How an episode went. Per step (only with `keep_steps`, else None): `obs[t]` the
+    observation before action t, `actions[t]` that action, `alive[t]` 1.0 while the
+    episode was still running when it was taken. Per episode: `end_step` (control steps
+    until it ended, or num_steps), `failed`, `nonfinite`, the return, and the env's
+    declared `metrics` as they stood at the end."""
+
+    end_step: jax.Array
+    failed: jax.Array
+    nonfinite: jax.Array
+    episode_return: jax.Array
+    metrics: dict[str, jax.Array]
+    obs: jax.Array | None = None
+    actions: jax.Array | None = None
+    alive: jax.Array | None = None
+
+    @property
+    def survived(self) -> jax.Array:
+        return 1.0 - self.failed
+
+
+def rollout(env: Any, policy: Policy, key: jax.Array, task: Any, num_steps: int,
+            keep_steps: bool = False) -> Trace:
+    """`num_steps` control steps of `policy` from `env.reset(key, task)`, without
+    restarting after the episode ends. The policy's keys are drawn from `key` too."""
+    start = env.reset(key, task)
+    k_policy = jax.random.fold_in(key, 1)
+
+    def body(carry, t):
+        s, memory, ret = carry
+        action, new_memory = policy.act(memory, s.obs, jax.random.fold_in(k_policy, t))
+        live = s.done <= 0
+        nxt = tree_where(live, env.step(s, action, task), s)
+        ret = ret + jnp.where(live, nxt.reward, 0.0)
+        seen = (s.obs, action, live.astype(jnp.float32)) if keep_steps else None
+        return (nxt, new_memory, ret), seen
+
+    carry = (start, policy.init(start.obs), jnp.zeros((), jnp.float32))
+    (final, _, ret), seen = jax.lax.scan(body, carry, jnp.arange(num_steps, dtype=jnp.int32))
+    ended = final.done > 0
+    obs, actions, alive = seen if keep_steps else (None, None, None)
+    return Trace(end_step=jnp.where(ended, final.step, num_steps).astype(jnp.int32),
+                 failed=final.failed, nonfinite=final.nonfinite, episode_return=ret,
+                 metrics=final.metrics, obs=obs, actions=actions, alive=alive)

@@ -1,0 +1,25 @@
+"""The `nao` loop the bench times: independent DQN runs (one env each, the paper's
+recipe) with their replay memories and gradient steps, as in the experiments."""
+from __future__ import annotations
+
+from functools import partial
+from typing import Any, Callable
+
+import jax
+import jax.numpy as jnp
+
+from mjxbal import envs
+from mjxbal.agents.dqn import DQNConfig
+from mjxbal.batching import sharded_vmap
+from mjxbal.loops import dqn as dqn_loop
+
+
+def training_loop(batch: int, n_control: int, chunk: int, devices: int
+                  ) -> tuple[Callable[[jax.Array], Any], Any]:
+    """`batch` DQN runs for `n_control` control steps, spread over the devices in
+    vmapped chunks; and the env."""
+    env = envs.make("nao")
+    one = partial(dqn_loop.train_dqn, env, DQNConfig(), task=env.default_task(),
+                  num_steps=n_control, max_episodes=10_000)
+    runs = sharded_vmap(lambda k, e: one(k, e).env_steps, chunk, devices)
+    return (lambda key: runs(jax.random.split(key, batch), jnp.ones(batch))), env

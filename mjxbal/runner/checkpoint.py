@@ -1,0 +1,124 @@
+"""Checkpoints of a running job: each finished piece of work (a training segment, an
+evaluated block, a segment of a DQN group) is saved with orbax under `<out>/.checkpoint/`,
+and a small `progress.json` (written atomically) says which pieces are done, with which
+settings and which versions, so that a resumed job continues without redoing finished
+work. A checkpoint that cannot be used (other settings or versions, a damaged file)
+raises `CheckpointError` with a one-line reason, never a half-restored state."""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import re
+import shutil
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+
+from mjxbal.command import Refused
+from mjxbal.files import atomic_write
+
+
+class CheckpointError(Refused):
+    """The checkpoint on disk cannot be resumed from (one-line reason)."""
+
+
+def digest(folder: str) -> str:
+    """A hash of every file under `folder` (names and contents), to tell a damaged item
+    before orbax reads it: orbax's own failures arrive as logged tracebacks."""
+    h = hashlib.sha256()
+    for root, dirs, files in sorted(os.walk(folder)):
+        dirs.sort()
+        for name in sorted(files):
+            path = os.path.join(root, name)
+            h.update(os.path.relpath(path, folder).encode())
+            with open(path, "rb") as f:
+                h.update(hashlib.sha256(f.read()).digest())
+    return h.hexdigest()
+
+
+def _load_progress(path: str) -> dict[str, Any]:
+    try:
+        with open(path) as f:
+            saved = json.load(f)
+    except (OSError, ValueError) as e:
+        raise CheckpointError(f"cannot read {path} ({type(e).__name__}); "
+                              "rerun without --resume to start over") from None
+    if not isinstance(saved, dict) or not isinstance(saved.get("done"), dict):
+        raise CheckpointError(f"{path} is not an mjxbal checkpoint; rerun without --resume")
+    return saved
+
+
+class Checkpoint:
+    """The pieces of one job saved so far. `settings` and `versions` (JSON values) must
+    match for a resume; without `resume` any old checkpoint is cleared."""
+
+    def __init__(self, folder: str, settings: dict[str, Any], versions: dict[str, str],
+                 resume: bool):
+        import orbax.checkpoint as ocp
+
+        self.folder = os.path.abspath(folder)
+        self.stamp = {"settings": settings, "versions": versions}
+        self._ckpt = ocp.StandardCheckpointer()
+        self.done: dict[str, Any] = {}
+        self.digests: dict[str, str] = {}
+        progress = os.path.join(self.folder, "progress.json")
+        if resume and os.path.exists(progress):
+            saved = _load_progress(progress)
+            for what in ("settings", "versions"):
+                if saved.get(what) != self.stamp[what]:
+                    raise CheckpointError(
+                        f"the checkpoint in {self.folder} was made with other {what}; "
+                        "rerun without --resume to start over")
+            self.done = saved["done"]
+            self.digests = saved.get("digests", {})
+        else:
+            shutil.rmtree(self.folder, ignore_errors=True)
+        os.makedirs(self.folder, exist_ok=True)
+
+    def get(self, name: str, default: Any = None) -> Any:
+        return self.done.get(name, default)
+
+    def _path(self, name: str) -> str:
+        return os.path.join(self.folder, re.sub(r"[^A-Za-z0-9_.-]+", "_", name))
+
+    def save(self, name: str, tree: Any, **done: Any) -> None:
+        """Save `tree` as item `name`, then record `done` (JSON values) as finished."""
+        leaves = jax.tree.leaves(tree)
+        # orbax refuses zero-size arrays (mjx.Data has some); they carry no data anyway
+        flat = {f"leaf_{i:04d}": x for i, x in enumerate(leaves) if x.size}
+        self._ckpt.save(self._path(name), flat, force=True)
+        self._ckpt.wait_until_finished()
+        self.digests[name] = digest(self._path(name))
+        self.done.update(done)
+        payload = self.stamp | {"done": self.done, "digests": self.digests}
+        atomic_write(os.path.join(self.folder, "progress.json"),
+                     json.dumps(payload, indent=1).encode())
+
+    def restore(self, name: str, like: Any) -> Any:
+        """Item `name`, restored into the structure, shapes and dtypes of `like`."""
+        path = self._path(name)
+        if not os.path.isdir(path) or digest(path) != self.digests.get(name):
+            raise CheckpointError(f"{name!r} in {self.folder} is missing or damaged; "
+                                  "rerun without --resume")
+        leaves, treedef = jax.tree.flatten(like)
+        abstract = {f"leaf_{i:04d}": jax.ShapeDtypeStruct(x.shape, x.dtype)
+                    for i, x in enumerate(leaves) if math.prod(x.shape)}
+        try:
+            flat = self._ckpt.restore(path, abstract)
+            restored = [flat.get(f"leaf_{i:04d}", jnp.zeros(x.shape, x.dtype))
+                        for i, x in enumerate(leaves)]
+            bad = [k for k, v in abstract.items()
+                   if tuple(flat[k].shape) != v.shape or flat[k].dtype != v.dtype]
+        except Exception as e:  # orbax and tensorstore raise many kinds on a damaged item
+            raise CheckpointError(f"cannot restore {name!r} from {self.folder} "
+                                  f"({type(e).__name__}); rerun without --resume") from None
+        if bad:
+            raise CheckpointError(f"{name!r} in {self.folder} does not fit this job; "
+                                  "rerun without --resume")
+        return jax.tree.unflatten(treedef, restored)
+
+    def remove(self) -> None:
+        shutil.rmtree(self.folder, ignore_errors=True)

@@ -1,0 +1,128 @@
+"""The one loop that runs a job's pieces: each piece is a compiled, vmapped program
+(a training segment, a block of grid cells, a segment of a group of DQN runs); each
+finished piece is checkpointed, and a resumed job restores the pieces it has and
+runs the rest, to the result of the uninterrupted job. Progress lines and timing are
+kept here, outside jit."""
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from mjxbal.batching import pad_rows
+from mjxbal.runner.checkpoint import Checkpoint
+
+Log = Callable[[str], None]
+
+
+class Progress:
+    """Per-piece progress lines with env steps/s and an ETA."""
+
+    def __init__(self, log: Log, what: str, total: int, steps_each: int):
+        self.log, self.what, self.total, self.steps_each = log, what, total, steps_each
+        self.done = 0
+        self.seconds = 0.0
+
+    def tick(self, seconds: float, index: int, note: str = "") -> None:
+        self.done += 1
+        self.seconds += seconds
+        rate = self.done * self.steps_each / max(self.seconds, 1e-9)
+        eta = (self.total - index - 1) * self.seconds / self.done
+        self.log(f"{self.what} {index + 1}/{self.total}: {rate:,.0f} env steps/s, "
+                 f"ETA {eta:.0f} s{note and ', ' + note}")
+
+
+def split_blocks(n: int, size: int) -> list[tuple[int, int]]:
+    """Split n rows into equal blocks of at most `size` (the last may be shorter)."""
+    n_blocks = -(-n // size)
+    size = -(-n // n_blocks)
+    return [(i, min(i + size, n)) for i in range(0, n, size)]
+
+
+class Runner:
+    """Runs pieces with a `Checkpoint` (or none: nothing saved, nothing resumed) and
+    adds up the seconds spent compiling and running."""
+
+    def __init__(self, checkpoint: Checkpoint | None, log: Log = print):
+        self.ckpt = checkpoint
+        self.log = log
+        self.compile_s = 0.0
+        self.run_s = 0.0
+
+    def compile(self, fn: Callable[..., Any], *args: Any) -> Any:
+        """`jax.jit(fn)` lowered and compiled for `args`, timed."""
+        t0 = time.perf_counter()
+        compiled = jax.jit(fn).lower(*args).compile()
+        self.compile_s += time.perf_counter() - t0
+        return compiled
+
+    def _done(self, name: str) -> dict[str, Any]:
+        found = self.ckpt.get(name) if self.ckpt else None
+        return found or {"pieces": 0, "finished": False}
+
+    def _save(self, name: str, item: str, tree: Any, pieces: int, finished: bool) -> None:
+        if self.ckpt:
+            self.ckpt.save(item, tree, **{name: {"pieces": pieces, "finished": finished}})
+
+    def _timed(self, fn: Callable[..., Any], *args: Any) -> tuple[Any, float]:
+        t0 = time.perf_counter()
+        out = jax.block_until_ready(fn(*args))
+        seconds = time.perf_counter() - t0
+        self.run_s += seconds
+        return out, seconds
+
+    def sequence(self, name: str, what: str, segment: Callable[[Any, jax.Array], Any],
+                 carry: Any, count: int, steps_each: int,
+                 finished: Callable[[Any], bool] | None = None,
+                 note: Callable[[Any], str] | None = None) -> Any:
+        """`carry = segment(carry, i)` for i = 0 .. count - 1 (i is a traced int32, one
+        program), stopping early once `finished(carry)`. The carry is checkpointed as
+        item `name` after each segment; a resumed job restores it and goes on."""
+        done = self._done(name)
+        if done["pieces"]:
+            carry = self.ckpt.restore(name, carry)
+            self.log(f"resumed after {what} {done['pieces']}/{count}")
+        if done["finished"]:
+            return carry
+        self.log(f"compiling {what} ...")
+        compiled = self.compile(segment, carry, jnp.int32(0))
+        progress = Progress(self.log, what, count, steps_each)
+        for i in range(done["pieces"], count):
+            carry, seconds = self._timed(compiled, carry, jnp.int32(i))
+            stop = i + 1 == count or (finished is not None and finished(carry))
+            self._save(name, name, carry, i + 1, stop)
+            progress.tick(seconds, i, note(carry) if note else "")
+            if stop:
+                break
+        return carry
+
+    def blocks(self, name: str, what: str, fn: Callable[..., Any], shared: Any,
+               rows: tuple[Any, ...], block_size: int, steps_each: int) -> Any:
+        """`fn(shared, *rows)` over the rows (pytrees with one leading axis), in blocks of
+        at most `block_size` rows padded to one shape (one program). Each block's output
+        is checkpointed as item `name_b`. Returns the outputs as numpy, padding dropped."""
+        n = jax.tree.leaves(rows)[0].shape[0]
+        spans = split_blocks(n, block_size)
+        size = spans[0][1] - spans[0][0]
+        take = lambda lo, hi: pad_rows(jax.tree.map(lambda x: x[lo:hi], rows), size)  # noqa: E731
+        first = self._done(name)["pieces"]
+        like = jax.eval_shape(fn, shared, *take(*spans[0]))
+        outputs = [self.ckpt.restore(f"{name}_{b}", like) for b in range(first)]
+        if first:
+            self.log(f"resumed after {what} {first}/{len(spans)}")
+        if first < len(spans):
+            self.log(f"compiling {what}s ({len(spans)} of {size} rows) ...")
+            compiled = self.compile(fn, shared, *take(*spans[0]))
+            progress = Progress(self.log, what, len(spans), steps_each * size)
+            for b in range(first, len(spans)):
+                out, seconds = self._timed(compiled, shared, *take(*spans[b]))
+                self._save(name, f"{name}_{b}", out, b + 1, b + 1 == len(spans))
+                outputs.append(out)
+                progress.tick(seconds, b)
+        parts = [jax.tree.map(lambda x, k=hi - lo: np.asarray(x)[:k], o)
+                 for o, (lo, hi) in zip(outputs, spans, strict=True)]
+        return jax.tree.map(lambda *xs: np.concatenate(xs), *parts)

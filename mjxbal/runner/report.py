@@ -1,0 +1,88 @@
+"""A sweep's outputs, built from the columns its robot declares: the printed table,
+`sweep.csv`, `sweep.json` (rows + meta) and `polar.png`, each written atomically."""
+from __future__ import annotations
+
+import dataclasses
+import os
+from typing import Any
+
+import numpy as np
+
+from mjxbal.files import pyplot, save_figure, write_csv, write_json
+from mjxbal.runner.sweep import Column, SweepResult, SweepSpec
+
+
+def rows(result: SweepResult, columns: list[Column]) -> list[dict[str, Any]]:
+    """One row per direction: `direction_deg`, then every column."""
+    return [{"direction_deg": float(deg)} | {c.name: c.values[i] for c in columns}
+            for i, deg in enumerate(result.directions_deg)]
+
+
+def episode_counts(result: SweepResult, spec: SweepSpec) -> dict[str, dict[str, int]]:
+    """Per kind of ending (`nonfinite`, then the env's declared metrics), the episodes
+    of each controller that ended that way."""
+    kinds = {"nonfinite_episodes": lambda t: t.nonfinite}
+    kinds |= {f"{m}_episodes": (lambda t, m=m: t.metrics[m]) for m in spec.metric_names}
+    return {kind: {c: int((np.asarray(get(result.outcomes[c])) > 0).sum())
+                   for c in spec.controllers}
+            for kind, get in kinds.items()}
+
+
+def meta(result: SweepResult, spec: SweepSpec, settings: Any, wall_s: float,
+         counts: dict[str, dict[str, int]], versions: dict[str, str]) -> dict[str, Any]:
+    """The settings, timing, step counts and rates, episode counts, versions, and the
+    robot's own entries."""
+    env_steps, physics_steps = spec.steps(result)
+    run_s = max(result.run_s, 1e-9)
+    return (dataclasses.asdict(settings) | {
+        "wall_time_s": round(wall_s, 2), "compile_s": round(result.compile_s, 2),
+        "run_s": round(result.run_s, 2), "env_steps": env_steps,
+        "physics_steps": physics_steps,
+        "env_steps_per_s": round(env_steps / run_s, 1),
+        "physics_steps_per_s": round(physics_steps / run_s, 1)}
+        | counts | spec.meta(result) | {"versions": versions})
+
+
+def polar(path: str, robot: str, result: SweepResult, columns: list[Column]) -> None:
+    """One closed curve per drawn column: radius = largest impulse survived (N·s),
+    angle = push direction."""
+    plt = pyplot()
+    dirs = np.asarray(result.directions_deg)
+    theta = np.deg2rad(np.append(dirs, dirs[0]))
+    fig = plt.figure(figsize=(6, 6))
+    ax = fig.add_subplot(projection="polar")
+    for c in columns:
+        if c.polar_label:
+            r = np.asarray(c.values, float)
+            ax.plot(theta, np.append(r, r[0]), marker="o", label=c.polar_label)
+    ax.set_title(f"{robot}: largest impulse survived (N·s) by push direction", pad=20)
+    ax.set_xticks(np.deg2rad(dirs))
+    ax.set_rlabel_position(112.5)
+    ax.legend(loc="lower left", bbox_to_anchor=(-0.1, -0.12))
+    fig.text(0.99, 0.01, "0° = push toward +x (forward), 90° = toward the left",
+             ha="right", fontsize=8)
+    save_figure(fig, path)
+
+
+def table(result: SweepResult, columns: list[Column], note: str) -> str:
+    """The table as printed: a row per direction, the columns that have a title."""
+    shown = [c for c in columns if c.title]
+    width = [max(len(c.title), 7) for c in shown]
+    lines = ["direction  " + "  ".join(f"{c.title:>{w}}" for c, w in zip(shown, width,
+                                                                         strict=True))
+             + f"   {note}"]
+    for i, deg in enumerate(result.directions_deg):
+        cells = ["-" if c.values[i] is None else format(c.values[i], c.fmt) for c in shown]
+        lines.append(f"{deg:>8.0f}°  " + "  ".join(f"{x:>{w}}" for x, w in zip(cells, width,
+                                                                                strict=True)))
+    return "\n".join(lines)
+
+
+def write(out_dir: str, robot: str, result: SweepResult, columns: list[Column],
+          meta_: dict[str, Any]) -> None:
+    """sweep.csv, sweep.json and polar.png under `out_dir`."""
+    table_rows = rows(result, columns)
+    write_csv(os.path.join(out_dir, "sweep.csv"), table_rows)
+    write_json(os.path.join(out_dir, "sweep.json"),
+               {"robot": robot, "rows": table_rows, "meta": meta_})
+    polar(os.path.join(out_dir, "polar.png"), robot, result, columns)

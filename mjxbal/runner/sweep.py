@@ -1,0 +1,110 @@
+"""The impulse sweep of any robot: train what the robot's `SweepSpec` trains (as
+checkpointed pieces), then evaluate every cell of the direction x impulse grid (in
+checkpointed blocks), and hand back every controller's outcome per cell.
+
+A robot supplies only its spec: its controllers, its training, how one cell is
+evaluated and which columns its table has (see `SweepSpec`)."""
+from __future__ import annotations
+
+import dataclasses
+from functools import partial
+from typing import Any, Protocol
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from mjxbal.batching import sharded_vmap
+from mjxbal.runner import grid
+from mjxbal.runner.pieces import Runner
+
+
+@dataclasses.dataclass
+class SweepResult:
+    """Every controller's outcome per cell, as numpy arrays shaped (directions,
+    impulses, ...), what the training left for the report (`trained`), and timing."""
+
+    directions_deg: np.ndarray
+    impulses: np.ndarray
+    outcomes: dict[str, Any]     # controller -> rollout.Trace of numpy arrays
+    trained: dict[str, Any]      # the spec's training summary (numbers, for the meta)
+    compile_s: float
+    run_s: float
+
+    def survived(self, controller: str) -> np.ndarray:
+        return np.asarray(self.outcomes[controller].survived)
+
+
+@dataclasses.dataclass(frozen=True)
+class Column:
+    """One column of the sweep's table: a value per direction (JSON-ready Python
+    values), its printed title and format, and a label if it is drawn on the polar
+    plot."""
+
+    name: str
+    values: list[Any]
+    title: str = ""
+    fmt: str = ".1f"
+    polar_label: str | None = None
+
+
+class SweepSpec(Protocol):
+    """What a robot's sweep supplies to the generic runner and report."""
+
+    robot: str
+    controllers: tuple[str, ...]   # keys of evaluate_cell's outcome dict
+    metric_names: tuple[str, ...]  # the env's declared failure metrics, counted per controller
+    block_cells: int               # grid cells per checkpointed block
+    chunk: int                     # cells per vmapped chunk on each device
+    devices: int
+    note: str                      # printed after the table's header
+
+    def train(self, runner: Runner, key: jax.Array) -> tuple[Any, dict[str, Any]]:
+        """Train what the cells share; returns (a pytree every cell reads, a summary)."""
+        ...
+
+    def evaluate_cell(self, shared: Any, task: Any, key: jax.Array,
+                      index: jax.Array) -> dict[str, Any]:
+        """Every controller's `rollout.Trace` on one cell (`index`: its row number)."""
+        ...
+
+    def steps(self, result: SweepResult) -> tuple[int, int]:
+        """Env steps and physics steps the sweep simulated (training + evaluation)."""
+        ...
+
+    def columns(self, result: SweepResult) -> list[Column]:
+        ...
+
+    def meta(self, result: SweepResult) -> dict[str, Any]:
+        """The robot's own entries of `sweep.json`'s meta."""
+        ...
+
+    def cell_env_steps(self) -> int:
+        """Env steps one cell's evaluation takes (for the progress lines)."""
+        ...
+
+
+def run(spec: SweepSpec, settings: Any, runner: Runner) -> SweepResult:
+    """Train, then evaluate every cell of `settings`' grid, block by block."""
+    dirs = grid.directions(settings.directions)
+    imps = grid.impulses(settings.resolution, settings.max_impulse)
+    cells = grid.push_cells(dirs, imps)
+    n_cells = len(dirs) * len(imps)
+    k_train, k_eval = jax.random.split(jax.random.PRNGKey(settings.seed))
+    shared, trained = spec.train(runner, k_train)
+
+    def evaluate_block(shared, tasks, keys, index):
+        return sharded_vmap(partial(spec.evaluate_cell, shared), spec.chunk, spec.devices)(
+            tasks, keys, index)
+
+    rows = (cells, jax.random.split(k_eval, n_cells), jnp.arange(n_cells, dtype=jnp.int32))
+    out = runner.blocks("eval", "push block", evaluate_block, shared, rows, spec.block_cells,
+                        spec.cell_env_steps())
+    shape = (len(dirs), len(imps))
+    outcomes = jax.tree.map(lambda x: x.reshape(shape + x.shape[1:]), out)
+    for name in spec.controllers:
+        ok = int((np.asarray(outcomes[name].survived) > 0.5).sum())
+        runner.log(f"evaluated {name}: {ok}/{np.asarray(outcomes[name].survived).size} "
+                   "episodes survived")
+    return SweepResult(directions_deg=dirs, impulses=imps, outcomes=outcomes,
+                       trained=trained, compile_s=runner.compile_s, run_s=runner.run_s)

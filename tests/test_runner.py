@@ -1,0 +1,102 @@
+"""The generic runner: a job of sequential segments and of row blocks, interrupted after
+any piece, resumes to the uninterrupted result; a group of DQN runs (the nao sweep's
+and study's training piece) likewise; a checkpoint from other settings or versions is
+refused. The jobs are toys (pure JAX, compiled in well under a second) except the DQN
+group, which trains the test pendulum of test_dqn."""
+import functools
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from mjxbal.runner.checkpoint import Checkpoint, CheckpointError
+from mjxbal.runner.pieces import Runner, split_blocks
+
+pytestmark = pytest.mark.timeout(300)
+
+
+class Killed(Exception):
+    """Stands for a kill right after a piece was saved."""
+
+
+def killing_log(after: str):
+    """A log that raises once a line containing `after` has been printed."""
+    def log(msg):
+        if after and after in msg:
+            raise Killed(msg)
+    return log
+
+
+def toy_job(runner):
+    """Five segments of a recurrence (stopped once its value passes 10, after 4), then 11 rows in
+    blocks of 4 that read the recurrence's result."""
+    carry = {"x": jnp.float32(1.0), "n": jnp.int32(0)}
+    seg = lambda c, i: {"x": c["x"] * 1.5 + i, "n": c["n"] + 1}  # noqa: E731
+    carry = runner.sequence("seq", "segment", seg, carry, 5, 1,
+                            finished=lambda c: float(c["x"]) > 10.0)
+    rows = (jnp.arange(11.0), jnp.arange(11, dtype=jnp.int32) % 3)
+    out = runner.blocks("blk", "block", lambda s, a, b: {"y": jnp.sin(a) * s + b}, carry["x"],
+                        rows, 4, 1)
+    return carry, out
+
+
+def run_toy(folder, resume, kill_after=""):
+    ckpt = Checkpoint(str(folder), {"job": "toy"}, {"mjxbal": "test"}, resume)
+    return toy_job(Runner(ckpt, killing_log(kill_after)))
+
+
+def test_split_blocks_are_equal_and_cover_the_rows():
+    assert split_blocks(11, 4) == [(0, 4), (4, 8), (8, 11)]
+    assert split_blocks(3, 8) == [(0, 3)]
+    assert split_blocks(12, 4) == [(0, 4), (4, 8), (8, 12)]
+
+
+@pytest.mark.parametrize("kill_after", ["segment 1/5", "segment 3/5", "block 1/3", "block 2/3"])
+def test_interrupted_toy_job_resumes_to_the_same_result(tmp_path, kill_after):
+    want_carry, want = run_toy(tmp_path / "full", resume=False)
+    assert int(want_carry["n"]) == 4, "the sequence stopped early once finished"
+    with pytest.raises(Killed):
+        run_toy(tmp_path / "cut", resume=False, kill_after=kill_after)
+    carry, got = run_toy(tmp_path / "cut", resume=True)
+    assert int(carry["n"]) == int(want_carry["n"]) and float(carry["x"]) == float(want_carry["x"])
+    np.testing.assert_array_equal(got["y"], want["y"])
+    assert got["y"].shape == (11,)
+
+
+def test_other_settings_or_versions_are_refused(tmp_path):
+    with pytest.raises(Killed):
+        run_toy(tmp_path, resume=False, kill_after="segment 1/5")
+    for settings, versions in (({"job": "other"}, {"mjxbal": "test"}),
+                               ({"job": "toy"}, {"mjxbal": "another"})):
+        with pytest.raises(CheckpointError, match="other"):
+            Checkpoint(str(tmp_path), settings, versions, resume=True)
+    ckpt = Checkpoint(str(tmp_path), {"job": "toy"}, {"mjxbal": "test"}, resume=True)
+    with pytest.raises(CheckpointError, match="rerun without --resume"):
+        ckpt.restore("seq", {"x": jnp.zeros(3), "n": jnp.int32(0)})
+
+
+def test_killed_dqn_group_resumes_to_the_same_runs(tmp_path):
+    from test_dqn import ENV, FAST
+
+    from mjxbal.agents import dqn
+    from mjxbal.runner.dqn_groups import train_dqn_group
+
+    hypers = jax.vmap(lambda e: dqn.hyper(FAST, e))(jnp.array([1.0, 0.5]))
+    train = functools.partial(train_dqn_group, env=ENV, config=FAST, hypers=hypers,
+                              key=jax.random.key(2), episodes=8, max_steps=600, segment=100,
+                              devices=1, name="group")
+
+    def run(folder, resume, kill_after=""):
+        ckpt = Checkpoint(str(folder), {"job": "dqn"}, {}, resume)
+        return train(Runner(ckpt, killing_log(kill_after)))
+
+    want = run(tmp_path / "full", False)
+    assert (np.asarray(want.episodes_done) == 8).all()
+    with pytest.raises(Killed):
+        run(tmp_path / "cut", False, kill_after="group segment 1/6")
+    got = run(tmp_path / "cut", True)
+    np.testing.assert_array_equal(got.episode_lengths, want.episode_lengths)
+    for a, b in zip(jax.tree.leaves(got.online_params), jax.tree.leaves(want.online_params),
+                    strict=True):
+        np.testing.assert_array_equal(a, b)
