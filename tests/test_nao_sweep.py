@@ -39,3 +39,18 @@ def test_experiments_bad_input_is_one_line_and_exit_2(args, python):
                        text=True, timeout=60, check=False)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+@pytest.mark.slow  # four DQN groups' programs: a few minutes on a cold cache
+@pytest.mark.timeout(900)
+def test_tiny_nao_experiments_end_to_end(tmp_path, python):
+    """`python -m mjxbal.experiments nao` with every part, tiny: the real study and report."""
+    out = tmp_path / "exp"
+    r = subprocess.run([python, "-m", "mjxbal.experiments", "nao", "--seeds", "2", "--episodes",
+                        "3", "--max-steps", "500", "--out", str(out)],
+                       capture_output=True, text=True, timeout=880, check=False)
+    assert r.returncode == 0, r.stderr[-3000:]
+    payload = json.loads((out / "nao_study.json").read_text())
+    assert {"adhoc", "dqn", "snapshots", "soles", "variants"} <= set(payload)
+    assert payload["dqn"]["eps0=1.0"]["episodes_done_min"] == 3
+    assert not (out / ".checkpoint").exists()

@@ -42,7 +42,8 @@ def toy_job(runner):
 
 
 def run_toy(folder, resume, kill_after=""):
-    ckpt = Checkpoint(str(folder), {"job": "toy"}, {"mjxbal": "test"}, resume)
+    ckpt = Checkpoint(str(folder), {"job": "toy", "parts": ("a", "b")}, {"mjxbal": "test"},
+                      resume)
     return toy_job(Runner(ckpt, killing_log(kill_after)))
 
 
@@ -67,11 +68,12 @@ def test_interrupted_toy_job_resumes_to_the_same_result(tmp_path, kill_after):
 def test_other_settings_or_versions_are_refused(tmp_path):
     with pytest.raises(Killed):
         run_toy(tmp_path, resume=False, kill_after="segment 1/5")
+    toy = {"job": "toy", "parts": ("a", "b")}
     for settings, versions in (({"job": "other"}, {"mjxbal": "test"}),
-                               ({"job": "toy"}, {"mjxbal": "another"})):
+                               (toy, {"mjxbal": "another"})):
         with pytest.raises(CheckpointError, match="other"):
             Checkpoint(str(tmp_path), settings, versions, resume=True)
-    ckpt = Checkpoint(str(tmp_path), {"job": "toy"}, {"mjxbal": "test"}, resume=True)
+    ckpt = Checkpoint(str(tmp_path), toy, {"mjxbal": "test"}, resume=True)
     with pytest.raises(CheckpointError, match="rerun without --resume"):
         ckpt.restore("seq", {"x": jnp.zeros(3), "n": jnp.int32(0)})
 

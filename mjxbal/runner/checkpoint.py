@@ -60,7 +60,8 @@ class Checkpoint:
         import orbax.checkpoint as ocp
 
         self.folder = os.path.abspath(folder)
-        self.stamp = {"settings": settings, "versions": versions}
+        # as JSON gives it back (tuples become lists), so that a resume compares like with like
+        self.stamp = json.loads(json.dumps({"settings": settings, "versions": versions}))
         self._ckpt = ocp.StandardCheckpointer()
         self.done: dict[str, Any] = {}
         self.digests: dict[str, str] = {}

@@ -131,7 +131,7 @@ def _training_curves(g: Any, names: list[str], out_dir: str) -> None:
            title=f"nao DQN while training, {len(lengths[PAPER_ROW])} runs, mean +- std (paper Fig. 6)")
     save_figure(fig, os.path.join(out_dir, "nao_dqn_training.png"))
     fig, ax = plt.subplots(figsize=(8, 4))
-    k = 5  # moving average over 5 episodes, for legibility
+    k = min(5, len(ep))  # moving average over 5 episodes, for legibility
     for n in eps_names:
         smooth = np.convolve(lengths[n].mean(0), np.ones(k) / k, mode="valid")
         ax.plot(ep[k - 1:], smooth, label=f"{n} (mean {lengths[n].mean():.2f} s)")
