@@ -13,6 +13,7 @@ from typing import Any
 ENVS: dict[str, str] = {
     "ars": "mjxbal.envs.ars",
     "nao": "mjxbal.envs.nao",
+    "arm": "mjxbal.envs.arm",
 }
 ROBOTS: tuple[str, ...] = tuple(ENVS)
 

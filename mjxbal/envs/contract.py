@@ -20,8 +20,9 @@ class State:
 
     `done` is 1.0 once the episode has ended (failure or time limit); `failed` is 1.0
     when it ended in a failure, `nonfinite` when the physics state held a NaN or Inf
-    (which is a failure too). `metrics` holds the env's other failure reasons, sticky,
-    under the names in its `metric_names` (e.g. `floor_contact`), 1.0 = it happened.
+    (which is a failure too). `metrics` holds the env's declared episode quantities under
+    the names in its `metric_names`: its other failure reasons, sticky, 1.0 = it happened
+    (e.g. `floor_contact`), and measured results (e.g. the arm's arrival velocity).
     `info` is the env's private carry between steps (e.g. a commanded angle); nothing
     outside the env reads it.
     """

@@ -20,6 +20,7 @@ from types import ModuleType
 REGISTRY: dict[str, str] = {
     "ars": "mjxbal.robots.ars",
     "nao": "mjxbal.robots.nao",
+    "arm": "mjxbal.robots.arm",
 }
 
 
@@ -33,6 +34,7 @@ class RobotInfo:
     sweep_settings: type | None = None
     study_settings: type | None = None
     has_bench: bool = False
+    no_sweep: str = ""        # why the robot has no push sweep, and what to run instead
 
 
 def names() -> tuple[str, ...]:

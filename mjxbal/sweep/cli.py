@@ -33,8 +33,9 @@ def _robot(argv: Sequence[str] | None) -> str:
     name = pre.parse_known_args(argv)[0].robot
     if name not in robots.REGISTRY:
         raise command.UsageError(robots.unknown(name))
-    if robots.get(name).sweep_settings is None:
-        raise command.UsageError(f"robot {name!r} has no sweep yet")
+    info = robots.get(name)
+    if info.sweep_settings is None:
+        raise command.UsageError(info.no_sweep or f"robot {name!r} has no sweep yet")
     return name
 
 

@@ -1,0 +1,154 @@
+"""The `arm`: SPEC facts from the model, MJX against native MuJoCo (friction loss,
+armature, the belt tendon), the Monte Carlo learner's update, step sizes and
+exploration, and learning a known answer on a toy corridor; the command lines."""
+import json
+import subprocess
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+import pytest
+
+from mjxbal.agents import Discretiser, montecarlo
+from mjxbal.agents.montecarlo import MCConfig
+from mjxbal.envs.contract import State
+
+pytestmark = pytest.mark.timeout(300)
+
+
+@pytest.fixture(scope="module")
+def arm_env():
+    from mjxbal import envs
+    return envs.make("arm")
+
+
+def test_masses_reach_and_start_match_spec(arm_env):
+    m = arm_env.mj_model
+    masses = {b: float(m.body(b).mass[0]) for b in ("shoulder", "upper_arm", "forearm", "hammer")}
+    assert masses == pytest.approx({"shoulder": 1.278, "upper_arm": 0.094, "forearm": 0.35,
+                                    "hammer": 0.5})
+    d = mujoco.MjData(m)
+    d.qpos[:] = [0.0, np.pi / 2, 0.0]  # straight up
+    mujoco.mj_forward(m, d)
+    assert d.site("end_effector").xpos[2] == pytest.approx(0.568, abs=1e-6)  # the SPEC's reach
+    np.testing.assert_allclose(m.dof_armature, [4.143e-3, 10.501e-3, 8.502e-3])
+    np.testing.assert_allclose(m.dof_frictionloss, 0.383)
+    start = np.asarray(arm_env.standing.site_xpos[m.site("end_effector").id])
+    np.testing.assert_allclose(start[[0, 2]], [0.1, 0.5], atol=1e-6)
+
+
+def test_mjx_matches_native_mujoco_on_a_torque_sequence(arm_env):
+    """Both motors switched in a fixed pattern for 0.3 s: the same joint trajectory, to
+    within 5 mrad. Friction loss is what separates the two (measured here: 2 mrad over
+    0.3 s with it, 6e-7 rad with it set to zero, the solver's iteration count making no
+    difference): MJX's float32 friction rows in the stick-slip regime."""
+    env, m = arm_env, arm_env.mj_model
+    actions = jnp.asarray([(k // 20) % 4 for k in range(100)], jnp.int32)
+    task = env.default_task()
+
+    def run(state, a):
+        nxt = env.step(state, a, task)
+        return nxt, nxt.data.qpos
+
+    _, qpos = jax.jit(lambda s: jax.lax.scan(run, s, actions))(env.reset(jax.random.PRNGKey(0), task))
+    d = mujoco.MjData(m)
+    d.qpos[:] = np.asarray(env.standing.qpos)
+    mujoco.mj_forward(m, d)
+    worst = 0.0
+    for k, a in enumerate(np.asarray(actions)):
+        d.ctrl[:] = [env.config.torque * (a % 2), env.config.torque * (a // 2), 0.0]
+        for _ in range(env.n_substeps):
+            mujoco.mj_step(m, d)
+        worst = max(worst, float(np.abs(np.asarray(qpos[k]) - d.qpos).max()))
+    print("largest joint-angle difference (rad):", worst)
+    assert worst < 5e-3
+
+
+def test_monte_carlo_update_is_the_hand_computed_one():
+    config = MCConfig()
+    # an episode of 3 visits ending with reward R after its action at step 4
+    steps, final = jnp.array([0, 2, 4]), jnp.int32(4)
+    returns = montecarlo.visit_returns(config, steps, final, jnp.float32(100.0))
+    np.testing.assert_allclose(returns, [100 * 0.99 ** 4, 100 * 0.99 ** 2, 100.0], rtol=1e-6)
+    q = jnp.full((3, 2), 1.0)
+    # (0, 1) visited twice: one step towards the mean of its returns
+    q2 = montecarlo.update(q, jnp.array([0, 2, 0, 1]), jnp.array([1, 0, 1, 0]),
+                           jnp.array([11.0, 5.0, 21.0, 99.0]), jnp.array([1, 1, 1, 0]), 0.5)
+    want = np.ones((3, 2))
+    want[0, 1] = 1 + 0.5 * (16.0 - 1)
+    want[2, 0] = 1 + 0.5 * (5.0 - 1)
+    np.testing.assert_allclose(q2, want)
+
+
+def test_step_size_and_exploration_schedule():
+    config = MCConfig()
+    assert float(montecarlo.step_size(config, 5.0, 4.0)) == pytest.approx(0.8)
+    assert float(montecarlo.step_size(config, 4.0, 5.0)) == pytest.approx(0.05)
+    assert float(montecarlo.step_size(config, 4.0, 4.0)) == pytest.approx(0.05)
+    n = jnp.array([0, 4, 36])
+    np.testing.assert_allclose(montecarlo.epsilon(config, n), 0.5 / (0.25 * np.array([0, 4, 36]) + 1))
+
+
+class Corridor:
+    """Cells 0..4, start at 0, action 1 steps right, 0 left (walls at the ends); reaching
+    cell 4 ends the episode with reward +10 (a success); 20 steps without: -10."""
+
+    observation_size, num_actions, max_steps = 1, 2, 20
+    metric_names = ("success",)
+
+    def reset(self, key, task):
+        return self._state(jnp.float32(0.0), jnp.int32(0))
+
+    def _state(self, x, step, reward=0.0, done=False, success=False):
+        f = lambda v: jnp.asarray(v, jnp.float32)  # noqa: E731
+        return State(data=x, obs=x[None], reward=f(reward), done=f(done), failed=f(done & ~success),
+                     nonfinite=f(0.0), step=step, metrics={"success": f(success)})
+
+    def step(self, state, action, task):
+        x = jnp.clip(state.data + jnp.where(action == 1, 1.0, -1.0), 0.0, 4.0)
+        step = state.step + 1
+        goal = x >= 4.0
+        timeout = step >= self.max_steps
+        reward = jnp.where(goal, 10.0, jnp.where(timeout, -10.0, 0.0))
+        return self._state(x, step, reward, goal | timeout, goal)
+
+
+def test_monte_carlo_learns_the_corridor():
+    """The known answer: step right everywhere. Eight seeds, one program."""
+    from mjxbal.loops import mc
+
+    env, disc = Corridor(), Discretiser.make([-0.5], [4.5], 5)
+    start = jax.vmap(lambda k: mc.train_start(env, disc, k, (), max_episodes=300))
+    seg = jax.jit(jax.vmap(lambda c: mc.train_segment(env, disc, MCConfig(), c, (), 3000, 300,
+                                                      "success", streak=20)))
+    carry = seg(start(jax.random.split(jax.random.key(0), 8)))
+    assert (np.asarray(carry.learned_at) > 0).all(), carry.learned_at
+    greedy = np.argmax(np.asarray(carry.q)[:, :4], axis=-1)  # cells 0..3
+    assert (greedy == 1).all(), greedy
+    assert (np.asarray(carry.dropped) == 0).all()
+
+
+def test_arm_has_no_sweep_and_bad_experiment_input(python):
+    r = subprocess.run([python, "-m", "mjxbal.sweep", "--robot", "arm"], capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode == 2 and "python -m mjxbal.experiments arm" in r.stderr
+    for args in (["--parts", "whiteboard"], ["--seeds", "0"], ["--torque", "-1"], ["--devices", "99"]):
+        r = subprocess.run([python, "-m", "mjxbal.experiments", "arm", *args], capture_output=True,
+                           text=True, timeout=60)
+        assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+@pytest.mark.timeout(480)
+def test_tiny_hammer_experiment_end_to_end(tmp_path, python):
+    out = tmp_path / "arm"
+    r = subprocess.run([python, "-m", "mjxbal.experiments", "arm", "--seeds", "2", "--episodes",
+                        "20", "--train-steps", "4000", "--out", str(out)],
+                       capture_output=True, text=True, timeout=450)
+    assert r.returncode == 0, r.stderr[-3000:]
+    payload = json.loads((out / "arm_study.json").read_text())
+    for row in payload["hammer"].values():
+        assert row["runs"] == 2 and row["paper_episodes"] in (110, 600)
+    for name in ("arm_hammer_learning.png", "arm_hammer_energy.png", "arm_hammer_strike.png",
+                 "arm_hammer_runs.csv"):
+        assert (out / name).stat().st_size > 0
