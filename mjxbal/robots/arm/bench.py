@@ -25,7 +25,8 @@ def training_loop(batch: int, n_control: int, chunk: int, devices: int
         carry = mc.train_start(env, disc, key, task, max_episodes=10_000)
         carry = mc.train_segment(env, disc, MCConfig(), carry, task, n_control, 10_000,
                                  "in_window")
-        return carry.tick
+        # what the physics decided (a bare step counter would let XLA drop the physics)
+        return carry.q.sum() + carry.episodes_done
 
     runs = sharded_vmap(one, chunk, devices)
     return (lambda key: runs(jax.random.split(key, batch))), env

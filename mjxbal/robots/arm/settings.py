@@ -13,9 +13,9 @@ RUN_BYTES = 12 ** 4 * 4 * 4 + (1 << 20)  # one run's Q-table, records and state
 class ArmStudySettings:
     """Monte Carlo hammering: runs per velocity window, their budgets, the torque."""
 
-    seeds: int = flag(256, "Monte Carlo runs per velocity window", positive=True)
-    episodes: int = flag(1500, "episode budget per run", positive=True)
-    train_steps: int = flag(400_000, "control-step budget per run (3 ms steps)", positive=True)
+    seeds: int = flag(64, "Monte Carlo runs per velocity window", positive=True)
+    episodes: int = flag(1000, "episode budget per run", positive=True)
+    train_steps: int = flag(150_000, "control-step budget per run (3 ms steps)", positive=True)
     torque: float = flag(4.0, "N·m of a motor switched on", positive=True)
     parts: tuple[str, ...] = flag(PARTS, "what to run", choices=PARTS)
     seed: int = flag(0, "random seed")
