@@ -22,7 +22,8 @@ from mjxbal.agents.discretise import Discretiser
 from mjxbal.agents.montecarlo import MCConfig
 from mjxbal.batching import sharded_vmap, tree_where
 
-VISITS = 128  # distinct (state, action) runs remembered per episode; more are dropped
+VISITS = 128  # (state, action) runs remembered per episode: a ring that keeps the latest,
+              # the ones nearest the reward (the earliest have returns discounted most)
 
 
 @struct.dataclass
@@ -47,11 +48,11 @@ class TrainCarry:
     previous_reward: jax.Array
     streak: jax.Array          # consecutive successful episodes so far
     learned_at: jax.Array      # episodes when the streak first reached its length; -1: not yet
-    visit_cells: jax.Array     # (VISITS,) this episode's visits: state cell ...
+    visit_cells: jax.Array     # (VISITS,) ring of this episode's visits: state cell ...
     visit_actions: jax.Array   # ... action ...
     visit_steps: jax.Array     # ... and the step the visit began
-    visits: jax.Array          # visits recorded this episode
-    dropped: jax.Array         # visits dropped over the run (buffer full)
+    visits: jax.Array          # visits made this episode (the ring holds the last VISITS)
+    dropped: jax.Array         # visits overwritten over the run (episodes with > VISITS)
     episodes: Episodes
 
 
@@ -73,16 +74,16 @@ def train_start(env: Any, disc: Discretiser, key: jax.Array, task: Any, max_epis
 
 
 def _remember(c: TrainCarry, cell: jax.Array, action: jax.Array) -> TrainCarry:
-    """Append (cell, action) as a new visit unless it continues the last one."""
-    last = jnp.maximum(c.visits - 1, 0)
+    """Put (cell, action) in the ring as a new visit unless it continues the last one."""
+    last = (c.visits - 1) % VISITS
     same = (c.visits > 0) & (c.visit_cells[last] == cell) & (c.visit_actions[last] == action)
-    add = ~same & (c.visits < VISITS)
-    i = jnp.minimum(c.visits, VISITS - 1)
+    add = ~same
+    i = c.visits % VISITS
     put = lambda buf, v: buf.at[i].set(jnp.where(add, v, buf[i]))  # noqa: E731
     return c.replace(visit_cells=put(c.visit_cells, cell), visit_actions=put(c.visit_actions, action),
                      visit_steps=put(c.visit_steps, c.env_state.step),
                      visits=c.visits + add.astype(jnp.int32),
-                     dropped=c.dropped + (~same & ~add).astype(jnp.int32))
+                     dropped=c.dropped + (add & (c.visits >= VISITS)).astype(jnp.int32))
 
 
 def _record(c: TrainCarry, nxt: Any, done: jax.Array, success: jax.Array) -> Episodes:
@@ -105,7 +106,7 @@ def _train_step(env: Any, disc: Discretiser, config: MCConfig, task: Any, succes
     done = (nxt.done > 0) & live
     alpha = jnp.where(done, montecarlo.step_size(config, nxt.reward, c.previous_reward), 0.0)
     returns = montecarlo.visit_returns(config, c.visit_steps, nxt.step - 1, nxt.reward)
-    valid = (jnp.arange(VISITS) < c.visits) & done
+    valid = (jnp.arange(VISITS) < jnp.minimum(c.visits, VISITS)) & done
     q = montecarlo.update(c.q, c.visit_cells, c.visit_actions, returns, valid, alpha)
     success = nxt.metrics[success_metric] > 0
     run = jnp.where(done, jnp.where(success, c.streak + 1, 0), c.streak)

@@ -30,11 +30,17 @@ def learned_summary(h: dict[str, Any], window: str, streak: int) -> dict[str, An
     ok = e.success[rows] > 0
     low, high = WINDOWS[window]
     slow = ok & (v > (low + high) / 2)  # the half of the window nearer zero: less energy
+    final = [v[k, a - streak:a] for k, a in enumerate(at) if a >= 0]  # the learned streaks
+    final = np.concatenate(final) if final else np.zeros(0)
     return {"runs": int(rows.size), "learned_fraction": round(float(got.size / rows.size), 3),
             "episodes_until_learned_median": q(50), "quartiles": [q(25), q(75)],
             "paper_episodes": PAPER_EPISODES[window],
             "never_learned_within_budget": int((at < 0).sum()),
             "in_window_strikes_in_slow_half": round(float(slow.sum() / max(ok.sum(), 1)), 3),
+            "learned_streak_velocity_median": (round(float(np.median(final)), 3)
+                                               if final.size else None),
+            "learned_streak_in_slow_half": (round(float((final > (low + high) / 2).mean()), 3)
+                                            if final.size else None),
             "episodes_reached_target_fraction": round(float(
                 e.values["reached"][rows].sum() / max(h["episodes_done"][rows].sum(), 1)), 3),
             "dropped_visits": int(h["dropped_visits"][rows].sum()), "streak": streak}
@@ -116,7 +122,8 @@ def strike_figure(strikes: dict[str, Any], out_dir: str, dt: float) -> dict[str,
                            "arrival_velocity": round(float(trace.metrics["arrival_velocity"]), 3),
                            "motor1_on_fraction": round(float((t1 > 0).mean()), 3),
                            "motor2_on_fraction": round(float((t2 > 0).mean()), 3)}
-    fig.suptitle("arm: a learned strike from (0.1, 0.5) to the nail (paper Fig. 7)", fontsize=9)
+    fig.suptitle("arm: a learned strike from (0.1, 0.5) to the nail (paper Fig. 7); colour: "
+                 "motor off (blue, purple) or on (red, green)", fontsize=9)
     save_figure(fig, os.path.join(out_dir, "arm_hammer_strike.png"))
     return summary
 
