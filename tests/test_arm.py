@@ -133,22 +133,56 @@ def test_arm_has_no_sweep_and_bad_experiment_input(python):
     r = subprocess.run([python, "-m", "mjxbal.sweep", "--robot", "arm"], capture_output=True,
                        text=True, timeout=60)
     assert r.returncode == 2 and "python -m mjxbal.experiments arm" in r.stderr
-    for args in (["--parts", "whiteboard"], ["--seeds", "0"], ["--torque", "-1"], ["--devices", "99"]):
+    for args in (["--parts", "hammer,nails"], ["--seeds", "0"], ["--torque", "-1"],
+                 ["--devices", "99"], ["--demos", "1"]):
         r = subprocess.run([python, "-m", "mjxbal.experiments", "arm", *args], capture_output=True,
                            text=True, timeout=60)
         assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
 
 
 @pytest.mark.timeout(480)
-def test_tiny_hammer_experiment_end_to_end(tmp_path, python):
+def test_tiny_arm_experiments_end_to_end(tmp_path, python):
+    """Both parts, tiny: hammering runs, demonstrations, the model's fit, the controllers."""
     out = tmp_path / "arm"
     r = subprocess.run([python, "-m", "mjxbal.experiments", "arm", "--seeds", "2", "--episodes",
-                        "20", "--train-steps", "4000", "--out", str(out)],
-                       capture_output=True, text=True, timeout=450)
+                        "20", "--train-steps", "4000", "--demos", "4", "--fit-steps", "20",
+                        "--out", str(out)], capture_output=True, text=True, timeout=450)
     assert r.returncode == 0, r.stderr[-3000:]
     payload = json.loads((out / "arm_study.json").read_text())
     for row in payload["hammer"].values():
         assert row["runs"] == 2 and row["paper_episodes"] in (110, 600)
     for name in ("arm_hammer_learning.png", "arm_hammer_energy.png", "arm_hammer_strike.png",
-                 "arm_hammer_runs.csv"):
+                 "arm_hammer_runs.csv", "arm_whiteboard.png"):
         assert (out / name).stat().st_size > 0
+    board = payload["whiteboard"]
+    assert board["nonfinite"] == {"learned": 0.0, "posture": 0.0}
+    assert set(board["model_error_over_state_std"]) >= {"normal_force", "yaw"}
+    # the demonstrator presses the eraser on the board: a positive normal force
+    assert board["mean_normal_force_n"]["demonstrations"] > 1.0
+
+
+def test_whiteboard_normal_force_reads_the_press():
+    """Native MuJoCo on the whiteboard model: held 2 cm off the board the sensor reads
+    little along the board's normal (0.43 N measured here: the arm settling under friction
+    loss, not a contact); pushed 1 cm into it, 6.7 N; 2 cm, 8.4 N."""
+    from mjxbal.envs.arm_whiteboard import BOARD_X, pitch_ik
+    from mjxbal.envs.base import asset_path
+
+    m = mujoco.MjModel.from_xml_path(asset_path("arm_whiteboard.xml"))
+    d = mujoco.MjData(m)
+    site, force = m.site("ft_sensor").id, m.sensor_adr[m.sensor("ft_force").id]
+
+    def held(radial):
+        mujoco.mj_resetData(m, d)
+        target = pitch_ik(radial, 0.3)
+        d.qpos[1:3] = pitch_ik(BOARD_X - 0.02, 0.3)
+        reads = []
+        for _ in range(1500):
+            tau = 30.0 * (np.array(target) - d.qpos[1:3]) - 1.0 * d.qvel[1:3]
+            d.ctrl[:] = [tau[0] - tau[1], tau[1], 0.0]
+            mujoco.mj_step(m, d)
+            reads.append((d.site_xmat[site].reshape(3, 3) @ d.sensordata[force:force + 3])[0])
+        return float(np.mean(reads[-500:]))
+
+    off, light, firm = held(BOARD_X - 0.02), held(BOARD_X + 0.01), held(BOARD_X + 0.02)
+    assert abs(off) < 0.1 * light and 2.0 < light < firm, (off, light, firm)

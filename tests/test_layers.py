@@ -54,7 +54,7 @@ def test_each_module_imports_only_layers_below(path):
         assert not (me in CLIS and other in CLIS), f"CLI {me} imports CLI {other}"
 
 
-@pytest.mark.parametrize("robot", ["ars", "nao", "arm"])
+@pytest.mark.parametrize("robot", ["ars", "nao", "arm", "arm_whiteboard"])
 def test_envs_meet_the_contract(robot):
     import jax
 

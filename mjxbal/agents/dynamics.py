@@ -43,6 +43,7 @@ class DynamicsConfig:
     learning_rate: float = 3e-3
     steps: int = 2000           # Adam steps
     batch: int = 32             # sequences per step
+    window: int = 0             # steps per training window cut from a sequence (0: whole)
 
 
 class _Net(nn.Module):
@@ -110,7 +111,8 @@ def _loss(model: Dynamics, x: jax.Array, u: jax.Array) -> jax.Array:
 def fit(config: DynamicsConfig, x: jax.Array, u: jax.Array, key: jax.Array
         ) -> tuple[Dynamics, jax.Array]:
     """Fit a model to sequences x (N, T + 1, nx), u (N, T, nu) with Adam on random
-    batches of sequences; returns the model and the loss per step. Jittable."""
+    batches of sequences (or of windows cut from them); returns the model and the loss
+    per step. The LSTM starts each window from an empty memory. Jittable."""
     nx = x.shape[-1]
     net = _Net(config.units, nx)
     k_init, k_batches = jax.random.split(key)
@@ -119,11 +121,21 @@ def fit(config: DynamicsConfig, x: jax.Array, u: jax.Array, key: jax.Array
     model = Dynamics(params=params, norm=Normaliser.fit(x, u), units=config.units, state_size=nx)
     opt = optax.adam(config.learning_rate)
 
+    length = config.window or u.shape[1]
+
+    def batch(k):
+        """`config.batch` random windows of `length` steps (whole sequences by default)."""
+        k_rows, k_start = jax.random.split(k)
+        rows = jax.random.randint(k_rows, (config.batch,), 0, x.shape[0])
+        starts = jax.random.randint(k_start, (config.batch,), 0, u.shape[1] - length + 1)
+        cut = lambda a, r, s0, n: jax.lax.dynamic_slice_in_dim(a[r], s0, n)  # noqa: E731
+        return (jax.vmap(lambda r, s0: cut(x, r, s0, length + 1))(rows, starts),
+                jax.vmap(lambda r, s0: cut(u, r, s0, length))(rows, starts))
+
     def step(c, k):
         params, opt_state = c
-        rows = jax.random.randint(k, (config.batch,), 0, x.shape[0])
-        loss, grads = jax.value_and_grad(
-            lambda p: _loss(model.replace(params=p), x[rows], u[rows]))(params)
+        xb, ub = batch(k)
+        loss, grads = jax.value_and_grad(lambda p: _loss(model.replace(params=p), xb, ub))(params)
         updates, opt_state = opt.update(grads, opt_state, params)
         return (optax.apply_updates(params, updates), opt_state), loss
 

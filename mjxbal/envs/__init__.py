@@ -14,6 +14,7 @@ ENVS: dict[str, str] = {
     "ars": "mjxbal.envs.ars",
     "nao": "mjxbal.envs.nao",
     "arm": "mjxbal.envs.arm",
+    "arm_whiteboard": "mjxbal.envs.arm_whiteboard",
 }
 ROBOTS: tuple[str, ...] = tuple(ENVS)
 

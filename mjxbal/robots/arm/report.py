@@ -128,6 +128,47 @@ def strike_figure(strikes: dict[str, Any], out_dir: str, dt: float) -> dict[str,
     return summary
 
 
+def whiteboard_section(w: dict[str, Any], out_dir: str) -> dict[str, Any]:
+    """The model's fit and errors, and the normal force of the learned controller
+    against the posture-holding command (paper: about 5 times larger)."""
+    from mjxbal.envs.arm_whiteboard import STATE_NAMES
+
+    settle = int(0.5 / w["control_dt"])  # leave out the first half second: the approach
+    mean_force = {n: float(f[settle:].mean()) for n, f in w["force"].items()}
+    mean_force["demonstrations"] = float(w["demo_force"][:, settle:].mean())
+    e = w["errors"]
+    section = {
+        "mean_normal_force_n": {n: round(v, 3) for n, v in mean_force.items()},
+        "learned_over_posture": (round(mean_force["learned"] / mean_force["posture"], 2)
+                                 if mean_force["posture"] > 1e-6 else None),
+        "paper_ratio": 5.0, "force_reference_n": round(w["x_ref_force"], 3),
+        "fit_loss_first_last": [round(float(w["losses"][:10].mean()), 4),
+                                round(float(w["losses"][-10:].mean()), 4)],
+        "model_error_over_state_std": {
+            n: {"one_step": round(float(a / s_), 4), f"{e['horizon_steps']}_steps": round(float(b / s_), 4)}
+            for n, a, b, s_ in zip(STATE_NAMES, e["one_step_rms"], e["multi_step_rms"],
+                                   e["state_std"], strict=True)},
+        "nonfinite": w["nonfinite"]}
+    plt = pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    t = np.arange(len(w["force"]["learned"])) * w["control_dt"]
+    for name, f in w["force"].items():
+        axes[0].plot(t, f, label=f"{name} (mean {mean_force[name]:.2f} N)")
+    axes[0].plot(t, w["demo_force"][0, :len(t)], alpha=0.5, label="a demonstration")
+    axes[0].set(xlabel="time (s)", ylabel="normal force on the board (N)",
+                title="erasing: learned model + gradient control vs posture holding")
+    axes[0].legend(fontsize=8)
+    x = np.arange(len(STATE_NAMES))
+    axes[1].bar(x - 0.2, e["one_step_rms"] / e["state_std"], 0.4, label="one step")
+    axes[1].bar(x + 0.2, e["multi_step_rms"] / e["state_std"], 0.4,
+                label=f"{e['horizon_steps']} steps open loop")
+    axes[1].set_xticks(x, STATE_NAMES, rotation=60, fontsize=7)
+    axes[1].set(ylabel="RMS error / state std", title="LSTM dynamics model, held-out demos")
+    axes[1].legend(fontsize=8)
+    save_figure(fig, os.path.join(out_dir, "arm_whiteboard.png"))
+    return section
+
+
 def write(result: dict[str, Any], out_dir: str, timings: dict[str, float]) -> dict[str, Any]:
     """Write every table and figure the result holds; returns the JSON payload."""
     os.makedirs(out_dir, exist_ok=True)
@@ -143,13 +184,15 @@ def write(result: dict[str, Any], out_dir: str, timings: dict[str, float]) -> di
         energy_figure(h, out_dir)
         if h["strikes"]:
             payload["strikes"] = strike_figure(h["strikes"], out_dir, h["control_dt"])
+    if "whiteboard" in result:
+        payload["whiteboard"] = whiteboard_section(result["whiteboard"], out_dir)
     write_json(os.path.join(out_dir, "arm_study.json"), payload)
     return payload
 
 
 def summary(payload: dict[str, Any]) -> str:
     lines = []
-    for section in ("hammer", "strikes"):
+    for section in ("hammer", "strikes", "whiteboard"):
         if section in payload:
             lines.append(f"== {section}")
             lines += [f"  {name}: {row}" for name, row in payload[section].items()]

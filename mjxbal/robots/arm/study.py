@@ -1,7 +1,7 @@
-"""The `arm` hammering study: Monte Carlo control learning to strike the nail inside a
+"""The `arm` study. Hammering: Monte Carlo control learning to strike the nail inside a
 velocity window, many seeds for each of the paper's two windows, all runs one sharded,
 vmapped program trained in checkpointed segments; then a greedy strike of one learned
-run per window (the paper's Figure 7)."""
+run per window (the paper's Figure 7). Whiteboard: see `whiteboard`."""
 from __future__ import annotations
 
 import dataclasses
@@ -18,6 +18,7 @@ from mjxbal.envs.arm import HammerTask
 from mjxbal.loops import mc
 from mjxbal.loops.qlearning import greedy_policy
 from mjxbal.loops.rollout import rollout
+from mjxbal.robots.arm import whiteboard
 from mjxbal.robots.arm.settings import ArmStudySettings
 from mjxbal.runner.pieces import Runner
 
@@ -86,4 +87,6 @@ def run(s: ArmStudySettings, runner: Runner) -> dict[str, Any]:
                          "dropped_visits": np.asarray(carry.dropped),
                          "episodes": jax.device_get(carry.episodes),
                          "strikes": strikes(s, carry, tasks)}
+    if "whiteboard" in s.parts:
+        out["whiteboard"] = whiteboard.run(s, runner)
     return out
