@@ -34,6 +34,7 @@ def learned_summary(h: dict[str, Any], window: str, streak: int) -> dict[str, An
     final = np.concatenate(final) if final else np.zeros(0)
     return {"runs": int(rows.size), "learned_fraction": round(float(got.size / rows.size), 3),
             "episodes_until_learned_median": q(50), "quartiles": [q(25), q(75)],
+            "streak_began_median": (float(np.median(got - streak)) if got.size else None),
             "paper_episodes": PAPER_EPISODES[window],
             "never_learned_within_budget": int((at < 0).sum()),
             "in_window_strikes_in_slow_half": round(float(slow.sum() / max(ok.sum(), 1)), 3),
