@@ -147,7 +147,7 @@ def group_start(env: Any, disc: Discretiser, max_episodes: int, rows: int, devic
                 q_init: float = 0.0) -> Any:
     """A function (keys (rows,), tasks (rows, ...)) -> the batched carry of fresh runs."""
     one = functools.partial(train_start, env, disc, max_episodes=max_episodes, q_init=q_init)
-    return sharded_vmap(lambda k, t: one(k, t), rows, devices)
+    return sharded_vmap(one, rows, devices)
 
 
 def group_segment(env: Any, disc: Discretiser, config: MCConfig, num_steps: int,
@@ -157,7 +157,7 @@ def group_segment(env: Any, disc: Discretiser, config: MCConfig, num_steps: int,
     one = functools.partial(train_segment, env, disc, config, num_steps=num_steps,
                             max_episodes=max_episodes, success_metric=success_metric,
                             streak=streak)
-    return sharded_vmap(lambda c, t: one(c, t), rows, devices)
+    return sharded_vmap(one, rows, devices)
 
 
 def group_finished(carry: TrainCarry, max_episodes: int) -> bool:

@@ -110,9 +110,10 @@ class Runner:
         size = spans[0][1] - spans[0][0]
         take = lambda lo, hi: pad_rows(jax.tree.map(lambda x: x[lo:hi], rows), size)  # noqa: E731
         first = self._done(name)["pieces"]
-        like = jax.eval_shape(fn, shared, *take(*spans[0]))
-        outputs = [self.ckpt.restore(f"{name}_{b}", like) for b in range(first)]
-        if first:
+        outputs = []
+        if first:  # the saved blocks' shapes, from tracing alone (only a resume needs them)
+            like = jax.eval_shape(fn, shared, *take(*spans[0]))
+            outputs = [self.ckpt.restore(f"{name}_{b}", like) for b in range(first)]
             self.log(f"resumed after {what} {first}/{len(spans)}")
         if first < len(spans):
             self.log(f"compiling {what}s ({len(spans)} of {size} rows) ...")

@@ -36,9 +36,9 @@ def hammer_setup(s: ArmStudySettings) -> tuple[Any, Discretiser, HammerTask, lis
     return env, disc, jax.vmap(HammerTask.make)(low, high), names
 
 
-def train(s: ArmStudySettings, runner: Runner) -> tuple[Any, Any]:
-    """Every run of both windows trained until learned or out of budget."""
-    env, disc, tasks, names = hammer_setup(s)
+def train(s: ArmStudySettings, runner: Runner, setup: tuple[Any, ...]) -> Any:
+    """Every run of both windows (`hammer_setup`) trained until learned or out of budget."""
+    env, disc, tasks, names = setup
     rows = len(names)
     carry = jax.jit(mc.group_start(env, disc, s.episodes, rows, s.devices))(
         jax.random.split(jax.random.PRNGKey(s.seed), rows), tasks)
@@ -54,22 +54,23 @@ def train(s: ArmStudySettings, runner: Runner) -> tuple[Any, Any]:
     carry = runner.sequence("hammer", "hammer segment", lambda c, i: seg(c, tasks), carry,
                             -(-s.train_steps // s.segment), s.segment * rows,
                             finished=lambda c: mc.group_finished(c, s.episodes), note=note)
-    return carry, tasks
+    return carry
 
 
-def strikes(s: ArmStudySettings, carry: Any, tasks: Any) -> dict[str, Any]:
+def strikes(setup: tuple[Any, ...], carry: Any) -> dict[str, Any]:
     """A greedy strike (per-step trace) of each window's first learned run, or, where
     none learned, of the run that ended on the longest streak of strikes in the window."""
-    env, disc, _, names = hammer_setup(s)
+    env, disc, tasks, names = setup
     learned, streak = np.asarray(carry.learned_at), np.asarray(carry.streak)
+    strike = jax.jit(lambda q, t: rollout(env, greedy_policy(q, disc), jax.random.PRNGKey(0),
+                                          t, env.max_steps, keep_steps=True))
     out = {}
     for name in WINDOWS:
         rows = np.array([i for i, n in enumerate(names) if n == name])
         done = rows[learned[rows] >= 0]
         i = int(done[0]) if done.size else int(rows[np.argmax(streak[rows])])
         task = jax.tree.map(lambda x, i=i: x[i], tasks)
-        trace = jax.jit(lambda q, t: rollout(env, greedy_policy(q, disc), jax.random.PRNGKey(0),
-                                             t, env.max_steps, keep_steps=True))(carry.q[i], task)
+        trace = strike(carry.q[i], task)
         out[name] = {"row": i, "learned": bool(learned[i] >= 0), "trace": jax.device_get(trace),
                      "torques": np.asarray(jax.vmap(env.motor_torques)(trace.actions))}
     return out
@@ -79,14 +80,15 @@ def run(s: ArmStudySettings, runner: Runner) -> dict[str, Any]:
     """Everything the figures and the JSON report need (numpy)."""
     out: dict[str, Any] = {"settings": dataclasses.asdict(s)}
     if "hammer" in s.parts:
-        carry, tasks = train(s, runner)
-        _, _, _, names = hammer_setup(s)
-        out["hammer"] = {"windows": names, "control_dt": hammer_setup(s)[0].control_dt,
+        setup = hammer_setup(s)
+        carry = train(s, runner, setup)
+        env, _, _, names = setup
+        out["hammer"] = {"windows": names, "control_dt": env.control_dt,
                          "learned_at": np.asarray(carry.learned_at),
                          "episodes_done": np.asarray(carry.episodes_done),
                          "dropped_visits": np.asarray(carry.dropped),
                          "episodes": jax.device_get(carry.episodes),
-                         "strikes": strikes(s, carry, tasks)}
+                         "strikes": strikes(setup, carry)}
     if "whiteboard" in s.parts:
         out["whiteboard"] = whiteboard.run(s, runner)
     return out

@@ -17,6 +17,7 @@ import numpy as np
 
 from mjxbal import envs
 from mjxbal.agents import dynamics, gradient_control
+from mjxbal.batching import sharded_vmap
 from mjxbal.envs.arm_whiteboard import BOARD_X, pitch_ik
 from mjxbal.loops.rollout import Policy, constant, rollout
 from mjxbal.runner.pieces import Runner
@@ -45,8 +46,6 @@ def posture_holding(height: float) -> Policy:
 
 def demonstrations(env: Any, count: int, key: jax.Array, devices: int) -> tuple[Any, Any]:
     """x (count, T + 1, 10) and u (count, T, 4) of `count` varied demonstrations."""
-    from mjxbal.batching import sharded_vmap
-
     k_params, k_runs = jax.random.split(key)
     kp, kh, ko = jax.random.split(k_params, 3)
     press = jax.random.uniform(kp, (count,), minval=-0.005, maxval=0.025)
