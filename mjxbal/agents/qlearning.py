@@ -30,6 +30,13 @@ def init(num_states: int, num_actions: int, value: float = 0.0) -> jax.Array:
     return jnp.full((num_states, num_actions), value, jnp.float32)
 
 
+def init_uniform(key: jax.Array, num_states: int, num_actions: int, low: float = 0.0,
+                 high: float = 1.0) -> jax.Array:
+    """A Q-table of independent U(low, high) entries (the Silva et al. slope paper's
+    U(0, 1)): random ties make the first greedy choices differ from state to state."""
+    return jax.random.uniform(key, (num_states, num_actions), jnp.float32, low, high)
+
+
 def greedy(q: jax.Array, state: jax.Array) -> jax.Array:
     """argmax_a Q(s, a); ties go to the lowest action index."""
     return jnp.argmax(q[state], axis=-1).astype(jnp.int32)
