@@ -15,6 +15,7 @@ ENVS: dict[str, str] = {
     "nao": "mjxbal.envs.nao",
     "arm": "mjxbal.envs.arm",
     "arm_whiteboard": "mjxbal.envs.arm_whiteboard",
+    "darwin": "mjxbal.envs.darwin",
 }
 ROBOTS: tuple[str, ...] = tuple(ENVS)
 
