@@ -21,6 +21,7 @@ REGISTRY: dict[str, str] = {
     "ars": "mjxbal.robots.ars",
     "nao": "mjxbal.robots.nao",
     "arm": "mjxbal.robots.arm",
+    "darwin": "mjxbal.robots.darwin",
 }
 
 

@@ -1,0 +1,33 @@
+"""The `darwin` loop the bench times: walks of the full 20-servo robot on the gait with
+the RL pitch correction (a table per walk), as the ramp and push evaluations run."""
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import jax
+import jax.numpy as jnp
+
+from mjxbal import envs
+from mjxbal.agents import qlearning
+from mjxbal.batching import sharded_vmap
+from mjxbal.envs.darwin import DarwinTask
+from mjxbal.envs.darwin_gait import GaitParams
+from mjxbal.loops.rollout import rollout
+from mjxbal.robots.darwin import learning
+from mjxbal.robots.darwin.study import STEP_LENGTH
+
+
+def training_loop(batch: int, n_control: int, chunk: int, devices: int
+                  ) -> tuple[Callable[[jax.Array], Any], Any]:
+    """`batch` walks of `n_control` RL steps, spread over the devices in chunks."""
+    env = envs.make("darwin", episode_time=n_control * 0.15)
+    task = DarwinTask.make(gait=GaitParams(step_length=STEP_LENGTH))
+
+    def one(key):
+        q = qlearning.init_uniform(key, learning.NUM_STATES, len(learning.ACTIONS))
+        trace = rollout(env, learning.correction(q, jnp.asarray(True)), key, task, n_control)
+        # what the physics decided (a bare step counter would let XLA drop the physics)
+        return trace.end_step + trace.metrics["distance"]
+
+    runs = sharded_vmap(one, chunk, devices)
+    return (lambda key: runs(jax.random.split(key, batch))), env

@@ -1,0 +1,69 @@
+"""The `darwin` sweep's and study's settings and their checks (JAX-free)."""
+from __future__ import annotations
+
+import dataclasses
+
+from mjxbal.settings import GridSettings, device_problem, flag, memory_problem
+
+PARTS = ("learning", "board", "ramps")
+LEARNER_BYTES = 1 << 20  # one learner's table, trial records and env state, generously
+EPISODE_BYTES = 64 << 10  # one evaluation episode's state and trace, generously
+
+
+@dataclasses.dataclass(frozen=True)
+class DarwinSweepSettings(GridSettings):
+    """The grid of pushes on the walking robot, the learners trained before it, and the
+    horizon a push must be survived for."""
+
+    resolution: float = flag(0.1, "impulse step, N·s", positive=True)
+    max_impulse: float = flag(1.5, "largest impulse tried, N·s", positive=True)
+    seeds: int = flag(4, "learners trained (welded hips, then ankles); the RL column is "
+                      "their median", positive=True)
+    trials: int = flag(30, "learning trials per learner with the hips", positive=True)
+    horizon: float = flag(3.0, "seconds the robot must stay up after the push",
+                          positive=True)
+    transfer_trials: int = 10   # trials on the ankles after the transfer
+    push_time: float = 1.0      # s into the walk
+
+    def extra_problems(self) -> list[str]:
+        out = self.grid_problems()
+        out.append(memory_problem(self.seeds * LEARNER_BYTES, f"{self.seeds} learners"))
+        return [p for p in out if p]
+
+
+@dataclasses.dataclass(frozen=True)
+class DarwinStudySettings:
+    """The paper's three experiments (README, "The darwin experiments")."""
+
+    seeds: int = flag(64, "learners (the learning curve's band is over them)", positive=True)
+    trials: int = flag(100, "learning trials per learner with the hips (feet welded)",
+                       positive=True)
+    transfer_trials: int = flag(10, "more trials on the ankles after the transfer",
+                                minimum=0)
+    board_seeds: int = flag(16, "learners tested on the tilting board", positive=True)
+    ramp_seeds: int = flag(8, "learners (and random approaches) per ramp and direction",
+                           positive=True)
+    max_slope: int = flag(15, "steepest ramp tried, degrees (every degree from 0)",
+                          minimum=0)
+    parts: tuple[str, ...] = flag(PARTS, "what to run", choices=PARTS)
+    seed: int = flag(0, "random seed")
+    devices: int = flag(0, "JAX devices to spread the runs over (0: all; on a CPU, one "
+                        "per core)", minimum=0)
+    max_trial_steps: int = 200  # RL steps (30 s) before a learning trial is cut off
+    segment: int = 100          # RL steps per checkpointed learning piece
+    chunk: int = 64             # episodes per vmapped chunk on each device
+
+    def extra_problems(self) -> list[str]:
+        out = [device_problem(self.devices)]
+        if self.board_seeds > self.seeds or self.ramp_seeds > self.seeds:
+            out.append(f"--board-seeds ({self.board_seeds}) and --ramp-seeds "
+                       f"({self.ramp_seeds}) may not exceed --seeds ({self.seeds})")
+        if self.max_slope > 30:
+            out.append(f"--max-slope ({self.max_slope}) must be at most 30 degrees")
+        rows = 4 * (self.max_slope + 1) * self.ramp_seeds
+        out.append(memory_problem(self.seeds * LEARNER_BYTES + rows * EPISODE_BYTES,
+                                  f"{self.seeds} learners and {rows} ramp walks"))
+        return [p for p in out if p]
+
+    def resolved(self) -> "DarwinStudySettings":
+        return self
