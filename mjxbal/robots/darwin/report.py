@@ -66,15 +66,15 @@ def learning_section(r: dict[str, Any], out_dir: str) -> dict[str, Any]:
                                              if ankles is not None else None),
             "tables_pointing_upright_in_every_visited_state": int(
                 learning.points_upright(lr["tables"], visited).sum()),
-            "visited_states_pointing_upright": round(float(_pointing_share(lr, visited)), 4),
+            "visited_states_pointing_upright": round(float(pointing_share(lr, visited)), 4),
             f"tables_pointing_upright_in_every_inner_state_visited_{OFTEN}_times": int(
                 learning.points_upright(lr["tables"], often).sum()),
             f"inner_states_visited_{OFTEN}_times_pointing_upright": round(float(
-                _pointing_share(lr, often)), 4),
+                pointing_share(lr, often)), 4),
             "wrong_states_deg": _wrong_states(lr, visited)}
 
 
-def _pointing_share(lr: dict[str, Any], visited: np.ndarray) -> float:
+def pointing_share(lr: dict[str, Any], visited: np.ndarray) -> float:
     """Share of (learner, visited off-upright state) pairs whose greedy action turns
     the body toward upright."""
     greedy = lr["tables"].argmax(-1)
