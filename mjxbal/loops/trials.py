@@ -59,7 +59,7 @@ def trials_segment(env: Any, disc: Discretiser, config: QLearningConfig, carry: 
                    actions: Sequence[int] | None = None) -> TrialCarry:
     """`num_steps` control steps of epsilon-greedy Q-learning; a learner that has run
     all its trials stays as it is."""
-    env_action = jnp.asarray(range(env.num_actions) if actions is None else actions,
+    env_action = jnp.asarray(tuple(range(env.num_actions)) if actions is None else actions,
                              jnp.int32)
     max_trials = carry.lengths.shape[0]
 
@@ -95,7 +95,8 @@ def deployed_policy(q: jax.Array, disc: Discretiser, goal_states: Sequence[int],
     """The learned table's greedy policy as a robot would run it after learning: the
     goal states end a trial (the table holds nothing learned there), so in them the
     robot takes `hold` (the env's "do nothing")."""
-    env_action = jnp.asarray(range(q.shape[-1]) if actions is None else actions, jnp.int32)
+    env_action = jnp.asarray(tuple(range(q.shape[-1])) if actions is None else actions,
+                             jnp.int32)
     goals = jnp.asarray(goal_states, jnp.int32)
 
     def act(memory, obs, key):
