@@ -200,7 +200,6 @@ def test_learning_falls_and_points_upright():
     offset's reach that a learner visited often (measured: 95 % over 64 learners; the
     misses sit near the +-20 degree limit, where one action does nothing)."""
     from mjxbal.robots.darwin import learning
-    from mjxbal.robots.darwin.report import pointing_share
     from mjxbal.runner.pieces import Runner
     out = learning.learn(Runner(None, log=lambda *a: None), jax.random.PRNGKey(0), 8, 100, 0,
                          200, 100, 8, 1)
@@ -208,7 +207,7 @@ def test_learning_falls_and_points_upright():
     assert lengths[:, -10:].mean() < 0.35 * lengths[:, :10].mean()
     assert lengths[:, -10:].mean() < 3 * learning.optimal_steps()
     often = (out["visits"] >= 10) & learning.inner_states()[None, :]
-    assert pointing_share(out, often) > 0.9
+    assert learning.pointing_share(out["tables"], often) > 0.9
 
 
 @pytest.mark.slow

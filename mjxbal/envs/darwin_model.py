@@ -63,7 +63,8 @@ def _compile(welded: str | None) -> mujoco.MjModel:
             eq.objtype = mujoco.mjtObj.mjOBJ_BODY
             eq.name1, eq.name2 = f"{side}_foot", "world"
             # the world's pose in the foot's frame (the foot stands flat, unturned)
-            foot = np.array([0.0, sign * (0.037 + float(left[1])), ANKLE_TO_SOLE])
+            hip_y = float(spec.body(f"{side}_pelvis").pos[1])
+            foot = np.array([0.0, hip_y + sign * float(left[1]), ANKLE_TO_SOLE])
             eq.data = [0, 0, 0, *(-foot), 1, 0, 0, 0, 1] + [0.0] * (len(eq.data) - 11)
         for name in SOLE_GEOMS:
             spec.geom(name).contype = 0
@@ -97,7 +98,7 @@ class DarwinModel:
         self.act_qadr = np.array([m.jnt_qposadr[m.actuator_trnid[i, 0]] for i in range(m.nu)])
         ankles = [f"{s}_ankle_pitch" for s in ("left", "right")]
         self.ankle_qadr = (np.array([m.jnt_qposadr[m.joint(n).id] for n in ankles])
-                           if all(n in names and _has_joint(m, n) for n in ankles) else None)
+                           if all(_has_joint(m, n) for n in ankles) else None)
         self.stance = jnp.asarray(stance_angles(), jnp.float32)
         self.upper_body = jnp.asarray(UPPER_POSE, jnp.float32)
         self.failure_bodies = np.array([m.body(n).id for n in FAILURE_BODIES])
@@ -145,8 +146,8 @@ class DarwinModel:
 
     def body_angles(self, d: Any) -> jax.Array:
         """(roll, pitch) of the torso from its stance orientation, + right / forward."""
-        z = d.xmat[self.torso][:, 2]
-        return jnp.stack([jnp.arctan2(-z[1], z[2]), jnp.arctan2(z[0], z[2]) - self.lean])
+        forward, left = base.tilt_angles(d.xmat[self.torso])
+        return jnp.stack([-left, forward - self.lean])
 
     def tilt(self, d: Any) -> jax.Array:
         """Angle (rad) of the torso's z axis from its stance direction."""

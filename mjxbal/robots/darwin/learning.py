@@ -22,7 +22,7 @@ from mjxbal.agents.qlearning import QLearningConfig
 from mjxbal.batching import sharded_vmap
 from mjxbal.envs.darwin import DarwinTask
 from mjxbal.envs.darwin_gait import GaitParams
-from mjxbal.envs.darwin_model import stance_angles
+from mjxbal.envs.darwin_model import DarwinModel, stance_angles
 from mjxbal.loops import trials
 from mjxbal.loops.rollout import Policy, constant, either
 from mjxbal.runner.pieces import Runner
@@ -64,8 +64,7 @@ def optimal_steps() -> float:
 
 def stance_ankle() -> float:
     """The ankles' pitch in the gait's stance (rad), the zero of the offset's effect."""
-    a = stance_angles()
-    return float(0.5 * (a[4] + a[10]))
+    return float(DarwinModel.ankle_pitch_of(stance_angles()))
 
 
 def goal(state: Any) -> jax.Array:
@@ -94,8 +93,9 @@ def _phase(runner: Runner, name: str, env: Any, carry: Any, num_trials: int,
 def learn(runner: Runner, key: jax.Array, seeds: int, num_trials: int,
           transfer_trials: int, max_trial_steps: int, segment: int, chunk: int,
           devices: int) -> dict[str, Any]:
-    """Both phases for `seeds` learners: tables (seeds, 61, 2) and, per phase, the
-    steps of every trial (seeds, trials) and whether it ended upright."""
+    """Both phases for `seeds` learners: tables (seeds, 61, 2), per phase the steps of
+    every trial (seeds, trials) and whether it ended upright, the visits per state and
+    the physics steps of the trials."""
     k_q, k_hip, k_ankle = jax.random.split(key, 3)
     q0 = jax.vmap(lambda k: qlearning.init_uniform(k, NUM_STATES, len(ACTIONS)))(
         jax.random.split(k_q, seeds))
@@ -107,7 +107,8 @@ def learn(runner: Runner, key: jax.Array, seeds: int, num_trials: int,
     hips = _phase(runner, "hips", hip_env, start(q0, jax.random.split(k_hip, seeds)),
                   num_trials, max_trial_steps, segment, chunk, devices)
     out = {"tables": np.asarray(hips.q), "hip_lengths": np.asarray(hips.lengths),
-           "hip_reached": np.asarray(hips.reached), "visits": np.asarray(hips.visits)}
+           "hip_reached": np.asarray(hips.reached), "visits": np.asarray(hips.visits),
+           "physics_steps": int(np.asarray(hips.lengths).sum()) * hip_env.n_substeps}
     if transfer_trials:
         ankle_env = learning_env("ankle", max_trial_steps)
         start = jax.jit(sharded_vmap(lambda q, k: trials.trials_start(
@@ -118,7 +119,9 @@ def learn(runner: Runner, key: jax.Array, seeds: int, num_trials: int,
                         max_trial_steps, segment, chunk, devices)
         out |= {"tables": np.asarray(ankles.q), "ankle_lengths": np.asarray(ankles.lengths),
                 "ankle_reached": np.asarray(ankles.reached),
-                "visits": out["visits"] + np.asarray(ankles.visits)}
+                "visits": out["visits"] + np.asarray(ankles.visits),
+                "physics_steps": out["physics_steps"]
+                + int(np.asarray(ankles.lengths).sum()) * ankle_env.n_substeps}
     return out
 
 
@@ -136,11 +139,28 @@ def inner_states() -> np.ndarray:
     return np.abs(np.arange(NUM_STATES) - UPRIGHT) <= START_DEGREES - 3
 
 
-def points_upright(q: np.ndarray, visited: np.ndarray) -> np.ndarray:
-    """Per table (seeds, 61, 2): in every visited state off upright, does the greedy
-    action turn the body toward upright (decrement when forward, increment when back)?"""
+def toward_upright(q: np.ndarray) -> np.ndarray:
+    """Per table (seeds, 61, 2) and state: does the greedy action turn the body toward
+    upright (decrement when forward, increment when back)? True in the upright cell,
+    where the deployed policy holds."""
     greedy = np.asarray(q).argmax(-1)           # column 0 = +1 degree, 1 = -1 degree
     cells = np.arange(NUM_STATES)
     want = np.where(cells > UPRIGHT, 1, 0)       # forward: decrement; back: increment
-    ok = (greedy == want[None, :]) | (cells[None, :] == UPRIGHT) | ~visited
-    return ok.all(axis=1)
+    return (greedy == want[None, :]) | (cells == UPRIGHT)[None, :]
+
+
+def points_upright(q: np.ndarray, visited: np.ndarray) -> np.ndarray:
+    """Per table: does it turn the body toward upright in every `visited` state?"""
+    return (toward_upright(q) | ~visited).all(axis=1)
+
+
+def pointing_share(q: np.ndarray, visited: np.ndarray) -> float:
+    """Share of (table, visited state off upright) pairs turning the body toward upright."""
+    mask = visited & (np.arange(NUM_STATES) != UPRIGHT)[None, :]
+    return float((toward_upright(q) & mask).sum() / max(mask.sum(), 1))
+
+
+def wrong_states(q: np.ndarray, visited: np.ndarray) -> dict[int, int]:
+    """How many tables turn the body away from upright in each visited state (degrees)."""
+    wrong = (visited & ~toward_upright(q)).sum(0)
+    return {int(c - UPRIGHT): int(n) for c, n in enumerate(wrong) if n}

@@ -66,31 +66,13 @@ def learning_section(r: dict[str, Any], out_dir: str) -> dict[str, Any]:
                                              if ankles is not None else None),
             "tables_pointing_upright_in_every_visited_state": int(
                 learning.points_upright(lr["tables"], visited).sum()),
-            "visited_states_pointing_upright": round(float(pointing_share(lr, visited)), 4),
+            "visited_states_pointing_upright": round(learning.pointing_share(
+                lr["tables"], visited), 4),
             f"tables_pointing_upright_in_every_inner_state_visited_{OFTEN}_times": int(
                 learning.points_upright(lr["tables"], often).sum()),
-            f"inner_states_visited_{OFTEN}_times_pointing_upright": round(float(
-                pointing_share(lr, often)), 4),
-            "wrong_states_deg": _wrong_states(lr, visited)}
-
-
-def pointing_share(lr: dict[str, Any], visited: np.ndarray) -> float:
-    """Share of (learner, visited off-upright state) pairs whose greedy action turns
-    the body toward upright."""
-    greedy = lr["tables"].argmax(-1)
-    cells = np.arange(learning.NUM_STATES)
-    want = np.where(cells > learning.UPRIGHT, 1, 0)
-    mask = visited & (cells != learning.UPRIGHT)[None, :]
-    return float(((greedy == want[None, :]) & mask).sum() / max(mask.sum(), 1))
-
-
-def _wrong_states(lr: dict[str, Any], visited: np.ndarray) -> dict[int, int]:
-    """How many learners point away from upright in each visited state (degrees)."""
-    greedy = lr["tables"].argmax(-1)
-    cells = np.arange(learning.NUM_STATES)
-    want = np.where(cells > learning.UPRIGHT, 1, 0)
-    wrong = visited & (greedy != want[None, :]) & (cells != learning.UPRIGHT)[None, :]
-    return {int(c - learning.UPRIGHT): int(n) for c, n in enumerate(wrong.sum(0)) if n}
+            f"inner_states_visited_{OFTEN}_times_pointing_upright": round(
+                learning.pointing_share(lr["tables"], often), 4),
+            "wrong_states_deg": learning.wrong_states(lr["tables"], visited)}
 
 
 def board_section(r: dict[str, Any], out_dir: str) -> dict[str, Any]:

@@ -57,6 +57,7 @@ class DarwinSweep:
         last = out["hip_lengths"][:, -min(5, s.trials):].mean()
         runner.log(f"trained {s.seeds} learners: last trials {last:.1f} steps to upright")
         return jnp.asarray(out["tables"]), {"env_steps": steps,
+                                            "physics_steps": out["physics_steps"],
                                             "hip_lengths": out["hip_lengths"]}
 
     def _task(self, push: PushTask) -> DarwinTask:
@@ -82,7 +83,8 @@ class DarwinSweep:
     def steps(self, result: SweepResult) -> tuple[int, int]:
         train = int(result.trained["env_steps"])
         evals = self.s.cells * self.cell_env_steps()
-        return train + evals, train * 15 + evals * self.env.n_substeps
+        return (train + evals,
+                int(result.trained["physics_steps"]) + evals * self.env.n_substeps)
 
     def _per_seed(self, result: SweepResult) -> np.ndarray:
         survived = result.survived("rl")
