@@ -16,6 +16,7 @@ ENVS: dict[str, str] = {
     "arm": "mjxbal.envs.arm",
     "arm_whiteboard": "mjxbal.envs.arm_whiteboard",
     "darwin": "mjxbal.envs.darwin",
+    "hoap2": "mjxbal.envs.hoap2",
 }
 ROBOTS: tuple[str, ...] = tuple(ENVS)
 
