@@ -22,6 +22,7 @@ REGISTRY: dict[str, str] = {
     "nao": "mjxbal.robots.nao",
     "arm": "mjxbal.robots.arm",
     "darwin": "mjxbal.robots.darwin",
+    "hoap2": "mjxbal.robots.hoap2",
 }
 
 
