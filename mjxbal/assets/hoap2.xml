@@ -112,7 +112,6 @@
                 <joint name="right_hand" axis="1 0 0"/>
                 <geom name="right_hand" type="box" pos="0 0 -0.0075" size="0.012 0.006 0.0075"
                       mass="0.03"/>
-                <site name="teacher" pos="0 0 -0.015" size="0.006"/>
                 <!-- the sponge on its passive two-DOF attachment -->
                 <body name="sponge_link" pos="0 0 -0.015">
                   <joint name="sponge_a" axis="0 1 0" stiffness="0.05" damping="0.01"

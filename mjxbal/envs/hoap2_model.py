@@ -71,7 +71,6 @@ class Hoap2Model:
         self.body_mass = jnp.asarray(m.body_mass, jnp.float32)
         self.body_rootid = jnp.asarray(m.body_rootid)
         act = [m.actuator(i).name for i in range(m.nu)]
-        self.act_names = act
         jnt = [m.actuator_trnid[i, 0] for i in range(m.nu)]
         self.act_q = np.array([m.jnt_qposadr[j] for j in jnt])
         self.act_v = np.array([m.jnt_dofadr[j] for j in jnt])
@@ -84,14 +83,11 @@ class Hoap2Model:
         self.arm_act = np.array([self.index[f"right_{j}"] for j in ARM])
         self.arm_damping = jnp.asarray(m.dof_damping[self.arm_dof], jnp.float32)
         self.sponge_site = m.site("sponge").id
-        self.teacher_site = m.site("teacher").id
         self.hand_body = m.body("right_hand").id
-        self.shoulder = m.body("right_shoulder").id
         self.fsr_sites = np.array([m.site(s).id for s in FSR_SITES])
         self.fsr_sensors = np.array([m.sensor_adr[m.sensor(s).id] for s in FSR_SITES])
         self.sponge_sensor = int(m.sensor_adr[m.sensor("sponge").id])
         self.feet = np.array([m.body(f"{s}_foot").id for s in SIDES])
-        self.ankles = np.array([m.body(f"{s}_foot").id for s in SIDES])
         self.fail_bodies = np.array([m.body(b).id for b in FAILURE_POINTS])
         self.fail_radius = jnp.asarray(list(FAILURE_POINTS.values()), jnp.float32)
 

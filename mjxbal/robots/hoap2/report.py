@@ -13,7 +13,7 @@ import numpy as np
 from mjxbal.envs.hoap2 import OBS_NAMES
 from mjxbal.envs.hoap2_model import FOOT_HALF
 from mjxbal.files import pyplot, save_figure, write_csv, write_json
-from mjxbal.robots.hoap2.demos import TITLES
+from mjxbal.robots.hoap2.demos import FADE_S, TITLES
 
 COL = {n: i for i, n in enumerate(OBS_NAMES)}
 HIP_HALF_WIDTH = 0.039    # the feet's centres to each side of the midpoint, m
@@ -57,6 +57,7 @@ def demo_rows(r: dict[str, Any]) -> list[dict[str, Any]]:
         t, rec = te["t"][i], te["record"][i]
         rp = reproduced(r, i)
         k = rp["t"].size
+        moving = t > FADE_S
         extent = float(np.ptp(rec[:, :2], axis=0).max())
         model_err = np.linalg.norm(le["position"][i][:, :2] - rec[:, :2], axis=1)
         rep_err = np.linalg.norm(rp["x"][:, :2] - le["position"][i][:k, :2], axis=1)
@@ -74,12 +75,31 @@ def demo_rows(r: dict[str, Any]) -> list[dict[str, Any]]:
             "reproduced_force_rms_n": round(_rms(rp["true"] - le["force"][i][:k]), 2),
             "feet_estimate_rms_n": round(_rms(rp["feet"] - rp["true"]), 2),
             "reproduced_force_mean_n": round(float(rp["true"].mean()), 2) if k else None,
-            "peak_speed_demo_mps": round(float(_speed(t, rec[:, :3]).max()), 3),
-            "peak_speed_model_mps": round(float(np.linalg.norm(le["velocity"][i], axis=1).max()), 3),
+            # after the fade-in: the first second holds the snap from where the sponge
+            # stood to the path's start
+            "peak_speed_demo_mps": round(float(_speed(t, rec[:, :3])[moving].max()), 3),
+            "peak_speed_model_mps": round(float(np.linalg.norm(le["velocity"][i],
+                                                               axis=1)[moving].max()), 3),
+            "mean_speed_demo_mps": round(float(_speed(t, rec[:, :3])[moving].mean()), 3),
             "zmp_inside_share": round(float(inside_support(rp["zmp"]).mean()), 3) if k else None,
             "teaching_fell": bool(te["failed"][i] > 0),
             "teaching_peak_hip_weight": round(float(te["peak_hip_weight"][i]), 2)})
     return rows
+
+
+def write_records(r: dict[str, Any], out_dir: str) -> None:
+    """record_<name>.csv: each demonstration as recorded, in the board's frame: time,
+    position, velocity, acceleration (finite differences) and normal force."""
+    te, le = r["teaching"], r["learning"]
+    for i, name in enumerate(te["names"]):
+        x, f = te["record"][i][:, :3], te["record"][i][:, 3]
+        v, a = le["record_velocity"][i], le["record_acceleration"][i]
+        rows = [{"t": round(float(te["t"][i][k]), 4),
+                 **{f"{q}_{ax}": round(float(arr[k, j]), 5)
+                    for q, arr in (("x", x), ("v", v), ("a", a))
+                    for j, ax in enumerate("uvn")},
+                 "force_n": round(float(f[k]), 3)} for k in range(x.shape[0])]
+        write_csv(os.path.join(out_dir, f"record_{name}.csv"), rows)
 
 
 def trajectories_figure(r: dict[str, Any], out_dir: str) -> None:
@@ -169,12 +189,14 @@ def pulls_section(r: dict[str, Any], out_dir: str) -> dict[str, Any]:
 
 
 def write(result: dict[str, Any], out_dir: str, timings: dict[str, float]) -> dict[str, Any]:
-    """demonstrations.csv, trajectories/force_speed/zmp/pulls.png, pulls.csv, hoap2.json."""
+    """demonstrations.csv, record_<name>.csv, trajectories/force_speed/zmp/pulls.png,
+    pulls.csv, hoap2.json."""
     payload: dict[str, Any] = {"robot": "hoap2", "board": result["board"],
                                "settings": result["settings"]}
     if "teaching" in result:
         rows = demo_rows(result)
         write_csv(os.path.join(out_dir, "demonstrations.csv"), rows)
+        write_records(result, out_dir)
         trajectories_figure(result, out_dir)
         force_figure(result, out_dir)
         zmp_figure(result, out_dir)

@@ -99,10 +99,12 @@ def learn(s: Hoap2StudySettings, taught: dict[str, Any]) -> dict[str, Any]:
         out, out_d, _ = pd_mixture.reproduce(model, tt, x[0], xd[0])
         return out, out_d
 
-    both = jax.jit(jax.vmap(lambda tt, r: (encode(tt, r[:, :3]), encode(tt, r[:, 3:4]))))
-    (x, xd), (f, _) = both(t, rec)
+    both = jax.jit(jax.vmap(lambda tt, r: (encode(tt, r[:, :3]), encode(tt, r[:, 3:4]),
+                                           pd_mixture.derivatives(tt, r[:, :3]))))
+    (x, xd), (f, _), (rec_d, rec_dd) = both(t, rec)
     return {"position": np.asarray(x), "velocity": np.asarray(xd),
-            "force": np.asarray(f)[..., 0]}
+            "force": np.asarray(f)[..., 0], "record_velocity": np.asarray(rec_d),
+            "record_acceleration": np.asarray(rec_dd)}
 
 
 def reproduce(s: Hoap2StudySettings, runner: Runner, taught: dict[str, Any],
