@@ -60,8 +60,8 @@ def test_largest_survived_stops_at_the_first_failure():
     np.testing.assert_allclose(grid.directions(4), [0.0, 90.0, 180.0, 270.0])
 
 
-TINY = ["--robot", "ars", "--directions", "2", "--resolution", "8", "--max-impulse", "40",
-        "--episodes", "3", "--envs", "8", "--seed", "3", "--chunk", "8"]
+TINY = ["--robot", "ars", "--directions", "4", "--resolution", "8", "--max-impulse", "40",
+        "--episodes", "3", "--envs", "8", "--seeds", "2", "--seed", "3", "--chunk", "8"]
 ONE_DEVICE = ["--devices", "1"]  # the CLI's default is every core; these runs share programs
 
 
@@ -93,7 +93,7 @@ def test_tiny_sweep_end_to_end(tiny_full):
     for name in ("sweep.csv", "sweep.json", "polar.png"):
         assert (out / name).stat().st_size > 0
     payload = json.loads((out / "sweep.json").read_text())
-    assert payload["robot"] == "ars" and len(payload["rows"]) == 2
+    assert payload["robot"] == "ars" and len(payload["rows"]) == 4
     row = payload["rows"][0]
     assert row["direction_deg"] == 0.0
     assert {"baseline_impulse", "ars_impulse"} <= set(row)
@@ -105,6 +105,11 @@ def test_tiny_sweep_end_to_end(tiny_full):
     assert meta["seed"] == 3 and meta["env_steps"] > 0 and meta["train_episodes"] > 0
     assert meta["physics_steps_per_s"] > 0
     assert meta["nonfinite_episodes"] == {"baseline": 0, "ars": 0}
+    # the learners' tables cannot tell left from right: 90 and 270 degrees alike, per seed
+    left, right = payload["rows"][1], payload["rows"][3]
+    assert len(left["ars_impulse_per_seed"]) == 2 == meta["learners"]
+    assert left["ars_impulse_per_seed"] == right["ars_impulse_per_seed"]
+    assert meta["mirror_mismatches"] == 0
     header = (out / "sweep.csv").read_text().splitlines()[0].split(",")
     assert header[:3] == ["direction_deg", "baseline_impulse", "ars_impulse"]
     assert "ars" in r.stdout and "ratio" in r.stdout

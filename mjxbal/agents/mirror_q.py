@@ -81,45 +81,55 @@ def _choosable(mirror: Mirror, own_mirror: jax.Array) -> jax.Array:
     return self_action | ~own_mirror[..., None]
 
 
-def greedy(q: jax.Array, visits: jax.Array, disc: Discretiser, mirror: Mirror,
-           obs: jax.Array, min_visits: float = 0.0) -> jax.Array:
-    """The greedy action in the observation's frame, under SPIBB with `min_visits`
-    (0: plain greedy); ties go to the lowest action index of the canonical row."""
-    row, flipped, own = canonical(disc, mirror, obs)
-    allowed = _choosable(mirror, own) & (visits[row] >= min_visits)
-    values = jnp.where(allowed, q[row], -jnp.inf)
-    a = jnp.argmax(values, axis=-1).astype(jnp.int32)
-    a = jnp.where(visits[row][..., 0] >= min_visits, a, 0)   # the baseline, bootstrapped
+def choose(values: jax.Array, visits: jax.Array, flipped: jax.Array, own: jax.Array,
+           mirror: Mirror, min_visits: float = 0.0) -> jax.Array:
+    """The greedy action, in the observation's frame, from its canonical row's values
+    and visits (..., actions), under SPIBB with `min_visits` (0: plain greedy); ties go
+    to the lowest action index of the row."""
+    allowed = _choosable(mirror, own) & (visits >= min_visits)
+    a = jnp.argmax(jnp.where(allowed, values, -jnp.inf), axis=-1).astype(jnp.int32)
+    a = jnp.where(visits[..., 0] >= min_visits, a, 0)   # the baseline, bootstrapped
     return jnp.where(flipped, mirror.actions[a], a).astype(jnp.int32)
 
 
-def act(q: jax.Array, disc: Discretiser, mirror: Mirror, obs: jax.Array, key: jax.Array,
-        epsilon: jax.Array) -> jax.Array:
-    """epsilon-greedy (plain greedy part) for one observation."""
+def greedy(q: jax.Array, visits: jax.Array, disc: Discretiser, mirror: Mirror,
+           obs: jax.Array, min_visits: float = 0.0) -> jax.Array:
+    """The greedy action of table `q` for an observation (see `choose`)."""
+    row, flipped, own = canonical(disc, mirror, obs)
+    return choose(q[row], visits[row], flipped, own, mirror, min_visits)
+
+
+def explore(greedy_action: jax.Array, num_actions: int, key: jax.Array,
+            epsilon: jax.Array) -> jax.Array:
+    """epsilon-greedy around a greedy action: a uniform random action with
+    probability epsilon."""
     k_explore, k_action = jax.random.split(key)
-    explore = jax.random.uniform(k_explore) < epsilon
-    random_action = jax.random.randint(k_action, (), 0, q.shape[-1])
-    chosen = greedy(q, jnp.zeros_like(q), disc, mirror, obs)
-    return jnp.where(explore, random_action, chosen).astype(jnp.int32)
+    random_action = jax.random.randint(k_action, (), 0, num_actions)
+    return jnp.where(jax.random.uniform(k_explore) < epsilon, random_action,
+                     greedy_action).astype(jnp.int32)
 
 
-def _value(q: jax.Array, disc: Discretiser, mirror: Mirror, obs: jax.Array) -> jax.Array:
+def _value(q: jax.Array, disc: Discretiser, mirror: Mirror, obs: jax.Array,
+           offset: jax.Array) -> jax.Array:
     """max over the choosable actions of the observation's row."""
     row, _, own = canonical(disc, mirror, obs)
-    return jnp.where(_choosable(mirror, own), q[row], -jnp.inf).max(-1)
+    return jnp.where(_choosable(mirror, own), q[row + offset], -jnp.inf).max(-1)
 
 
 def update(q: jax.Array, visits: jax.Array, disc: Discretiser, mirror: Mirror,
            obs: jax.Array, action: jax.Array, reward: jax.Array, next_obs: jax.Array,
-           terminal: jax.Array, config: QLearningConfig, mask: jax.Array | None = None
-           ) -> tuple[jax.Array, jax.Array]:
+           terminal: jax.Array, config: QLearningConfig, mask: jax.Array | None = None,
+           offset: jax.Array | int = 0) -> tuple[jax.Array, jax.Array]:
     """One Q-learning update of a batch of transitions (obs (B, n), the rest (B,)) in
     the canonical rows, transitions sharing a cell averaged (as `qlearning.update`);
     then every updated row that is its own mirror made symmetric. Returns the table
-    and the visit counts."""
+    and the visit counts. `offset` (B,) shifts each transition's rows: several
+    learners' tables stacked in one (learner k's rows start at k * num_states)."""
     row, flipped, own = canonical(disc, mirror, obs)
+    row = row + offset
     a = jnp.where(flipped, mirror.actions[action], action)
-    target = reward + config.gamma * (1.0 - terminal) * _value(q, disc, mirror, next_obs)
+    value = _value(q, disc, mirror, next_obs, offset)
+    target = reward + config.gamma * (1.0 - terminal) * value
     delta = target - q[row, a]
     weight = jnp.ones_like(delta) if mask is None else mask.astype(delta.dtype)
     count = cell_counts(row * q.shape[-1] + a, weight)

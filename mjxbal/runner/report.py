@@ -54,7 +54,10 @@ def polar(path: str, robot: str, result: SweepResult, columns: list[Column]) -> 
     for c in columns:
         if c.polar_label:
             r = np.asarray(c.values, float)
-            ax.plot(theta, np.append(r, r[0]), marker="o", label=c.polar_label)
+            line, = ax.plot(theta, np.append(r, r[0]), marker="o", label=c.polar_label)
+            if c.band is not None:
+                lo, hi = (np.append(np.asarray(b, float), b[0]) for b in c.band)
+                ax.fill_between(theta, lo, hi, color=line.get_color(), alpha=0.2)
     ax.set_title(f"{robot}: largest impulse survived (N·s) by push direction", pad=20)
     ax.set_xticks(np.deg2rad(dirs))
     ax.set_rlabel_position(112.5)

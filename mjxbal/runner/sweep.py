@@ -39,13 +39,14 @@ class SweepResult:
 class Column:
     """One column of the sweep's table: a value per direction (JSON-ready Python
     values), its printed title and format, and a label if it is drawn on the polar
-    plot."""
+    plot (with `band`, a shaded range around it, e.g. over seeds)."""
 
     name: str
     values: list[Any]
     title: str = ""
     fmt: str = ".1f"
     polar_label: str | None = None
+    band: tuple[list[float], list[float]] | None = None   # a drawn range (low, high)
 
 
 class SweepSpec(Protocol):

@@ -21,6 +21,15 @@ class ArsSweepSettings(GridSettings):
                        "paper's one table per push cell", choices=POLICIES)
     bins: int = flag(0, "discretiser cells per feature (0: 5 for shared, 3 for per-push, "
                      "whose one table per cell must fit in memory)", minimum=0)
+    seeds: int = flag(4, "independent learners (shared protocol), each with its own "
+                      "table and --envs envs, trained in one program; the table reports "
+                      "their median", positive=True)
+    authority: str = flag("off", "on: also push with every arm swing held from the start "
+                          "(open loop), for the arms' authority per direction",
+                          choices=("off", "on"))
+    spibb: float = flag(5.0, "SPIBB: the deployed table may pick only actions tried this "
+                        "often in a state, and keeps the arms held where the arms-held "
+                        "action was tried less (0: plain greedy)", minimum=0)
 
     def resolved(self) -> "ArsSweepSettings":
         if self.bins:
@@ -30,7 +39,7 @@ class ArsSweepSettings(GridSettings):
     def table_bytes(self) -> int:
         """Memory of the Q-tables the settings ask for (one, or one per grid cell)."""
         s = self.resolved()
-        tables = 1
+        tables = 2 * s.seeds   # a table and its visit counts per learner
         if s.policy == "per-push":
             tables = s.directions * impulse_count(s.resolution, s.max_impulse)
         return tables * s.bins ** len(FEATURE_NAMES) * NUM_ACTIONS * 4

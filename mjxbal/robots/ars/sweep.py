@@ -2,10 +2,14 @@
 strategy learned by tabular Q-learning, over the grid of push directions and impulses.
 
 Two training protocols:
-- `shared` (default): one Q-table learned by many envs in parallel over random pushes
-  (direction uniform on the circle, impulse uniform on [0, max]), then evaluated
-  greedily on the whole grid. One controller for every push, as a robot would carry,
-  and its cost does not grow with the grid.
+- `shared` (default): `--seeds` independent learners, each a mirror-symmetric Q-table
+  (`agents.mirror_q`: a state and its mirror image share one row, so the learned
+  controller cannot tell left from right) learned by `--envs` envs in parallel over
+  random pushes (direction uniform on the circle, impulse uniform on [0, max]), all in
+  one program; then each learner's table is deployed under SPIBB (`--spibb`: only
+  actions tried that often in a state, else the arms held) on the whole grid. One
+  controller for every push, as a robot would carry; the table reports the median
+  over learners and their range.
 - `per-push`: the paper's protocol, one Q-table learned per (direction, impulse) cell
   with a single env, evaluated on its own cell.
 """
@@ -20,18 +24,22 @@ import numpy as np
 
 from mjxbal import envs
 from mjxbal.agents import Discretiser, QLearningConfig
+from mjxbal.agents.mirror_q import Mirror
 from mjxbal.envs.ars import SOLE_GEOMS
 from mjxbal.envs.capture import lip_bound
 from mjxbal.envs.push import PushTask
+from mjxbal.loops import mirror_qlearning as mql
 from mjxbal.loops import qlearning as ql
-from mjxbal.loops.rollout import rollout
+from mjxbal.loops.rollout import constant, rollout
 from mjxbal.robots.ars.settings import ArsSweepSettings
 from mjxbal.runner import grid
 from mjxbal.runner.pieces import Runner
 from mjxbal.runner.sweep import Column, SweepResult
 
 CONTROLLERS = ("baseline", "ars")
-LABELS = {"baseline": "lower body only (arms held)", "ars": "with ARS (Q-learning)"}
+LABELS = {"baseline": "lower body only (arms held)",
+          "ars": "with ARS (Q-learning; median over learners, band: their range)"}
+LATERAL = (False, True) * 4   # the leftward features change sign in the mirror
 
 
 def random_push(max_impulse: float) -> Callable[[jax.Array], PushTask]:
@@ -48,6 +56,11 @@ def discretiser(env: Any, bins: int) -> Discretiser:
     """A grid of `bins` cells per feature over the env's state scale."""
     scale = np.asarray(env.config.state_scale, np.float32)
     return Discretiser.make(-scale, scale, bins)
+
+
+def mirror(env: Any, disc: Discretiser) -> Mirror:
+    """The robot's left-right symmetry on the discretised state and the arm actions."""
+    return Mirror.make(disc, LATERAL, tuple(int(a) for a in np.asarray(env._mirror_action)))
 
 
 class ArsSweep:
@@ -67,9 +80,14 @@ class ArsSweep:
         # fall, so the learned policy leaves "arms held" only where trying did better.
         self.q_init = self.env.config.reward_fail
         self.per_push = s.policy == "per-push"
-        # shared: both controllers of a cell run as one vmapped pair
-        self.chunk = s.chunk if self.per_push else max(1, s.chunk // 2)
-        self.block_cells = self.chunk
+        self.mirror = mirror(self.env, self.disc)
+        # a cell runs the baseline and every learner's table (per-push: one pair)
+        self.authority = s.authority == "on"
+        self.controllers = CONTROLLERS + (("open_loop",) if self.authority else ())
+        self.rollouts = (2 if self.per_push else 1 + s.seeds) + (
+            self.env.num_actions - 1 if self.authority else 0)
+        self.chunk = max(1, s.chunk // self.rollouts) if not self.per_push else s.chunk
+        self.block_cells = self.chunk * (1 if self.per_push else 4)
         self.devices = s.devices
 
     def _episode_steps(self) -> int:
@@ -83,76 +101,132 @@ class ArsSweep:
             return jax.random.split(key, s.cells), {}
         task_fn = random_push(s.max_impulse)
         k_init, k_loop = jax.random.split(key)
-        carry = jax.jit(partial(ql.train_init, env, self.disc, task_fn=task_fn,
-                                num_envs=s.envs, q_init=self.q_init))(k_init)
+        carry = jax.jit(partial(mql.group_init, env, self.disc, task_fn=task_fn,
+                                learners=s.seeds, envs_each=s.envs, q_init=self.q_init))(k_init)
 
         def segment(carry, i):
-            return ql.train_segment(env, self.disc, self.qcfg, carry,
-                                    jax.random.fold_in(k_loop, i), task_fn, env.max_steps,
-                                    chunk_size=s.chunk, devices=s.devices)
+            return mql.group_segment(env, self.disc, self.mirror, self.qcfg, carry,
+                                     jax.random.fold_in(k_loop, i), task_fn, env.max_steps,
+                                     chunk_size=s.chunk, devices=s.devices)
 
-        runner.log(f"shared Q-learning: {s.envs} envs, {s.episodes} segments of "
-                   f"{env.max_steps} steps")
+        runner.log(f"shared Q-learning: {s.seeds} learners x {s.envs} envs, {s.episodes} "
+                   f"segments of {env.max_steps} steps")
         carry = runner.sequence("train", "train segment", segment, carry, s.episodes,
-                                s.envs * env.max_steps)
+                                s.seeds * s.envs * env.max_steps)
         stats = {"train_episodes": int(carry.stats.episodes),
                  "train_failures": int(carry.stats.failures)}
         runner.log(f"trained: {stats['train_episodes']} episodes, "
                    f"{stats['train_failures']} ended in a fall")
-        return carry.q, stats
+        return (carry.q, carry.visits), stats
 
     def evaluate_cell(self, shared: Any, task: PushTask, key: jax.Array,
                       index: jax.Array) -> dict[str, Any]:
-        """Arms held and the greedy table on one push (per-push: the cell's own table,
-        learned here first)."""
-        env, extra = self.env, {}
-        q = shared
+        """Arms held and every learner's deployed table on one push (per-push: the
+        cell's own table, learned here first)."""
+        env = self.env
         if self.per_push:
             q, stats = ql.train_q(env, self.disc, self.qcfg, shared[index], lambda _: task, 1,
                                   self._episode_steps(), chunk_size=1, q_init=self.q_init,
                                   devices=1)
-            extra = {"train_episodes": stats.episodes}
-        both = jax.vmap(lambda use_q: rollout(env, ql.table_or_baseline(q, self.disc, use_q),
-                                              key, task, env.max_steps))(
-            jnp.array([False, True]))
-        pick = lambda i: jax.tree.map(lambda x: x[i], both)  # noqa: E731
-        return {"baseline": pick(0), "ars": pick(1)} | extra
+            both = jax.vmap(lambda use_q: rollout(env, ql.table_or_baseline(q, self.disc, use_q),
+                                                  key, task, env.max_steps))(
+                jnp.array([False, True]))
+            pick = lambda i: jax.tree.map(lambda x: x[i], both)  # noqa: E731
+            return {"baseline": pick(0), "ars": pick(1), "train_episodes": stats.episodes}
+        tables, visits = shared
+        learned = jax.vmap(lambda q, v: rollout(
+            env, mql.greedy_policy(q, v, self.disc, self.mirror, self.s.spibb), key, task,
+            env.max_steps))(tables, visits)
+        out = {"baseline": rollout(env, constant(0), key, task, env.max_steps),
+               "ars": learned}
+        if self.authority:   # every arm swing but "held", held from the start
+            out["open_loop"] = jax.vmap(lambda a: rollout(env, constant(a), key, task,
+                                                          env.max_steps))(
+                jnp.arange(1, env.num_actions))
+        return out
 
     def cell_env_steps(self) -> int:
-        return self.env.max_steps * 2 + (self._episode_steps() if self.per_push else 0)
+        return (self.env.max_steps * self.rollouts
+                + (self._episode_steps() if self.per_push else 0))
 
     def _train_env_steps(self) -> int:
-        cells = self.s.cells if self.per_push else self.s.envs
+        cells = self.s.cells if self.per_push else self.s.envs * self.s.seeds
         return cells * self._episode_steps()
 
     def steps(self, result: SweepResult) -> tuple[int, int]:
-        env_steps = self._train_env_steps() + 2 * self.s.cells * self.env.max_steps
+        env_steps = (self._train_env_steps()
+                     + self.rollouts * self.s.cells * self.env.max_steps)
         return env_steps, env_steps * self.env.n_substeps
+
+    def _seed_grids(self, result: SweepResult) -> list[np.ndarray]:
+        """Each learner's survival grid (directions, impulses); one for per-push."""
+        survived = result.survived("ars")
+        if survived.ndim == 2:
+            return [survived]
+        return [survived[..., k] for k in range(survived.shape[-1])]
+
+    def per_seed(self, result: SweepResult) -> np.ndarray:
+        """The largest impulse each learner's table survived, per direction
+        (directions, learners)."""
+        return np.stack([grid.largest_survived(g, result.impulses)
+                         for g in self._seed_grids(result)], axis=1)
 
     def columns(self, result: SweepResult) -> list[Column]:
         imps = result.impulses
-        base, ars = (grid.largest_survived(result.survived(c), imps) for c in CONTROLLERS)
+        base = grid.largest_survived(result.survived("baseline"), imps)
+        seeds = self.per_seed(result)
+        ars, low, high = np.median(seeds, axis=1), seeds.min(axis=1), seeds.max(axis=1)
         bound = lip_bound(self.env.mj_model, list(SOLE_GEOMS), "trunk", result.directions_deg)
         top = imps[-1]
+        ratio = lambda x: [round(float(a / b), 4) if b > 0 else None  # noqa: E731
+                           for a, b in zip(x, base, strict=True)]
+        floats = lambda x: [float(v) for v in x]  # noqa: E731
         return [
-            Column("baseline_impulse", [float(b) for b in base], "baseline",
-                   polar_label=LABELS["baseline"]),
-            Column("ars_impulse", [float(a) for a in ars], "ars", polar_label=LABELS["ars"]),
-            Column("ratio", [round(float(a / b), 4) if b > 0 else None
-                             for a, b in zip(ars, base, strict=True)], "ratio", ".3f"),
+            Column("baseline_impulse", floats(base), "baseline", polar_label=LABELS["baseline"]),
+            Column("ars_impulse", floats(ars), "ars", polar_label=LABELS["ars"],
+                   band=(floats(low), floats(high))),
+            Column("ratio", ratio(ars), "ratio", ".3f"),
+            Column("ars_min_impulse", floats(low), "ars min"),
+            Column("ratio_min", ratio(low), "min ratio", ".3f"),
+            Column("ars_impulse_per_seed", [floats(r) for r in seeds]),
+            *self._authority(result),
             Column("capture_point_bound", [round(float(x), 2) for x in bound], "LIP bound"),
             Column("baseline_at_max", [bool(b >= top) for b in base]),
             Column("ars_at_max", [bool(a >= top) for a in ars]),
         ]
 
+    def _authority(self, result: SweepResult) -> list[Column]:
+        """The best open-loop arm swing's largest impulse per direction, if run."""
+        if not self.authority:
+            return []
+        survived = result.survived("open_loop")
+        best = np.max([grid.largest_survived(survived[..., k], result.impulses)
+                       for k in range(survived.shape[-1])], axis=0)
+        return [Column("best_open_loop_impulse", [float(b) for b in best], "open loop")]
+
     def meta(self, result: SweepResult) -> dict[str, Any]:
         episodes = result.trained.get("train_episodes")
         if self.per_push:
             episodes = int(np.asarray(result.outcomes["train_episodes"]).sum())
-        return {"train_episodes": episodes,
+        base = grid.largest_survived(result.survived("baseline"), result.impulses)
+        seeds = self.per_seed(result)
+        dirs = np.round(np.asarray(result.directions_deg), 6)
+        mirror_of = [int(np.flatnonzero(np.isclose(dirs, (360.0 - d) % 360.0))[0])
+                     if np.isclose(dirs, (360.0 - d) % 360.0).any() else -1 for d in dirs]
+        pairs = [(i, j) for i, j in enumerate(mirror_of) if j > i]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratios = np.where(base[:, None] > 0, seeds / base[:, None], np.nan)
+        return {"train_episodes": episodes, "learners": int(seeds.shape[1]),
+                "spibb_min_visits": self.s.spibb,
+                "cells_below_baseline": int((seeds < base[:, None]).sum()),
+                "mean_ratio_of_medians": round(float(np.nanmean(np.nanmedian(ratios, 1))), 4),
+                "mirror_mismatches": int(sum((seeds[i] != seeds[j]).sum() for i, j in pairs)),
+                "baseline_mirror_mismatches": int(sum(base[i] != base[j] for i, j in pairs)),
                 "survived_above_first_failure": {
-                    c: grid.survived_above_first_failure(result.survived(c)).tolist()
-                    for c in CONTROLLERS}}
+                    "baseline": grid.survived_above_first_failure(
+                        result.survived("baseline")).tolist(),
+                    "ars": [grid.survived_above_first_failure(s).tolist()
+                            for s in self._seed_grids(result)]}}
 
 
 def make_spec(settings: ArsSweepSettings) -> ArsSweep:
