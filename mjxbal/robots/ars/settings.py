@@ -27,7 +27,7 @@ class ArsSweepSettings(GridSettings):
     authority: str = flag("off", "on: also push with every arm swing held from the start "
                           "(open loop), for the arms' authority per direction",
                           choices=("off", "on"))
-    spibb: float = flag(5.0, "SPIBB: the deployed table may pick only actions tried this "
+    spibb: float = flag(20.0, "SPIBB: the deployed table may pick only actions tried this "
                         "often in a state, and keeps the arms held where the arms-held "
                         "action was tried less (0: plain greedy)", minimum=0)
 
