@@ -1,23 +1,30 @@
-"""The `ars` loop the bench times: shared Q-learning with the env's leg controller,
-push, features, rewards, act and table update."""
+"""The `ars` loop the bench times, as the sweep trains: one learner's envs on its
+mirror-symmetric Q-table with the env's leg controller, push, features, rewards, act
+and table update."""
 from __future__ import annotations
 
-from functools import partial
 from typing import Any, Callable
 
 import jax
 
 from mjxbal import envs
 from mjxbal.agents import QLearningConfig
-from mjxbal.loops import qlearning as ql
-from mjxbal.robots.ars.sweep import discretiser, random_push
+from mjxbal.loops import mirror_qlearning as mql
+from mjxbal.robots.ars.sweep import discretiser, mirror, random_push
 
 
 def training_loop(batch: int, n_control: int, chunk: int, devices: int
                   ) -> tuple[Callable[[jax.Array], Any], Any]:
     """`batch` envs learning one table for `n_control` control steps; and the env."""
     env = envs.make("ars")
-    train = partial(ql.train_q, env, discretiser(env, 5), QLearningConfig(),
-                    task_fn=random_push(40.0), num_envs=batch, num_steps=n_control,
-                    chunk_size=chunk, q_init=env.config.reward_fail, devices=devices)
+    disc = discretiser(env, 5)
+    sym, task_fn = mirror(env, disc), random_push(40.0)
+
+    def train(key):
+        k_init, k_loop = jax.random.split(key)
+        carry = mql.group_init(env, disc, k_init, task_fn, 1, batch, env.config.reward_fail)
+        carry = mql.group_segment(env, disc, sym, QLearningConfig(), carry, k_loop, task_fn,
+                                  n_control, chunk_size=chunk, devices=devices)
+        return carry.q, carry.stats
+
     return train, env
