@@ -60,7 +60,7 @@ def test_largest_survived_stops_at_the_first_failure():
     np.testing.assert_allclose(grid.directions(4), [0.0, 90.0, 180.0, 270.0])
 
 
-TINY = ["--robot", "ars", "--directions", "4", "--resolution", "8", "--max-impulse", "40",
+TINY = ["--robot", "ars", "--directions", "4", "--resolution", "8", "--max-impulse", "32",
         "--episodes", "3", "--envs", "8", "--seeds", "2", "--seed", "3", "--chunk", "8"]
 ONE_DEVICE = ["--devices", "1"]  # the CLI's default is every core; these runs share programs
 

@@ -117,7 +117,10 @@ class ArsSweep:
                  "train_failures": int(carry.stats.failures)}
         runner.log(f"trained: {stats['train_episodes']} episodes, "
                    f"{stats['train_failures']} ended in a fall")
-        return (carry.q, carry.visits), stats
+        # the baseline rides along as table 0: empty, it picks the arms held everywhere
+        # (all ties go to action 0), so one vmapped rollout serves every controller
+        empty = jnp.zeros_like(carry.q[:1])
+        return (jnp.concatenate([empty, carry.q]), jnp.concatenate([empty, carry.visits])), stats
 
     def evaluate_cell(self, shared: Any, task: PushTask, key: jax.Array,
                       index: jax.Array) -> dict[str, Any]:
@@ -134,11 +137,11 @@ class ArsSweep:
             pick = lambda i: jax.tree.map(lambda x: x[i], both)  # noqa: E731
             return {"baseline": pick(0), "ars": pick(1), "train_episodes": stats.episodes}
         tables, visits = shared
-        learned = jax.vmap(lambda q, v: rollout(
+        runs = jax.vmap(lambda q, v: rollout(
             env, mql.greedy_policy(q, v, self.disc, self.mirror, self.s.spibb), key, task,
             env.max_steps))(tables, visits)
-        out = {"baseline": rollout(env, constant(0), key, task, env.max_steps),
-               "ars": learned}
+        pick = lambda sl: jax.tree.map(lambda x: x[sl], runs)  # noqa: E731
+        out = {"baseline": pick(0), "ars": pick(slice(1, None))}
         if self.authority:   # every arm swing but "held", held from the start
             out["open_loop"] = jax.vmap(lambda a: rollout(env, constant(a), key, task,
                                                           env.max_steps))(
