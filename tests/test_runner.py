@@ -102,3 +102,29 @@ def test_killed_dqn_group_resumes_to_the_same_runs(tmp_path):
     for a, b in zip(jax.tree.leaves(got.online_params), jax.tree.leaves(want.online_params),
                     strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+def test_a_kill_during_a_save_leaves_the_previous_save_to_resume_from(tmp_path, monkeypatch):
+    """A save goes to a new folder and progress.json switches to it last: killed between
+    the two, a resume restores the previous save (the old in-place overwrite could not)."""
+    from mjxbal.runner import checkpoint as ckpt_mod
+    stamp = ({"job": "save"}, {"mjxbal": "test"})
+    ckpt = Checkpoint(str(tmp_path), *stamp, resume=False)
+    ckpt.save("carry", {"x": jnp.arange(4.0)}, carry={"pieces": 1})
+
+    def killed(*args, **kwargs):
+        raise Killed("during the save")
+
+    monkeypatch.setattr(ckpt_mod, "atomic_write", killed)
+    with pytest.raises(Killed):
+        ckpt.save("carry", {"x": jnp.arange(4.0) + 10}, carry={"pieces": 2})
+    monkeypatch.undo()
+    back = Checkpoint(str(tmp_path), *stamp, resume=True)
+    assert back.get("carry") == {"pieces": 1}
+    restored = back.restore("carry", {"x": jnp.zeros(4)})
+    np.testing.assert_array_equal(np.asarray(restored["x"]), np.arange(4.0))
+    back.save("carry", {"x": jnp.arange(4.0) + 20}, carry={"pieces": 2})
+    left = [p.name for p in tmp_path.iterdir() if p.name.startswith("carry")]
+    assert len(left) == 2   # the newest save, and the unrecorded one the kill left behind
+    np.testing.assert_array_equal(np.asarray(back.restore("carry", {"x": jnp.zeros(4)})["x"]),
+                                  np.arange(4.0) + 20)

@@ -158,12 +158,14 @@ def test_killed_in_evaluation_resumes_and_damage_is_refused(tmp_path, tiny_full)
     not rerun) to the same table; a damaged or foreign checkpoint is refused in one line."""
     full, cut = tiny_full[0], tmp_path / "cut"
     kill_when(cut, "push block 1/", *TINY, *ONE_DEVICE)
-    done = json.loads((cut / ".checkpoint" / "progress.json").read_text())["done"]
+    progress = json.loads((cut / ".checkpoint" / "progress.json").read_text())
+    done = progress["done"]
     assert done["train"]["finished"] and done["eval"]["pieces"] == 1
 
     damaged = tmp_path / "damaged"
     shutil.copytree(cut, damaged)
-    biggest = max((p for p in (damaged / ".checkpoint" / "train").rglob("*") if p.is_file()),
+    train_dir = damaged / ".checkpoint" / progress["dirs"]["train"]
+    biggest = max((p for p in train_dir.rglob("*") if p.is_file()),
                   key=lambda p: p.stat().st_size)
     biggest.write_bytes(biggest.read_bytes()[:10])
     foreign = tmp_path / "foreign"

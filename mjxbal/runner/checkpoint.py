@@ -12,6 +12,7 @@ import math
 import os
 import re
 import shutil
+import uuid
 from typing import Any
 
 import jax
@@ -65,6 +66,7 @@ class Checkpoint:
         self._ckpt = ocp.StandardCheckpointer()
         self.done: dict[str, Any] = {}
         self.digests: dict[str, str] = {}
+        self.dirs: dict[str, str] = {}   # item -> the folder holding its latest save
         progress = os.path.join(self.folder, "progress.json")
         if resume and os.path.exists(progress):
             saved = _load_progress(progress)
@@ -75,6 +77,7 @@ class Checkpoint:
                         "rerun without --resume to start over")
             self.done = saved["done"]
             self.digests = saved.get("digests", {})
+            self.dirs = saved.get("dirs", {})
         else:
             shutil.rmtree(self.folder, ignore_errors=True)
         os.makedirs(self.folder, exist_ok=True)
@@ -86,21 +89,31 @@ class Checkpoint:
         return os.path.join(self.folder, re.sub(r"[^A-Za-z0-9_.-]+", "_", name))
 
     def save(self, name: str, tree: Any, **done: Any) -> None:
-        """Save `tree` as item `name`, then record `done` (JSON values) as finished."""
+        """Save `tree` as item `name`, then record `done` (JSON values) as finished.
+
+        Each save goes to a new folder, and progress.json (written atomically) switches
+        to it only once it is complete; the previous save is deleted after that. A kill
+        at any moment leaves progress.json naming a complete save, so a resume goes on
+        from the last recorded piece."""
         leaves = jax.tree.leaves(tree)
         # orbax refuses zero-size arrays (mjx.Data has some); they carry no data anyway
         flat = {f"leaf_{i:04d}": x for i, x in enumerate(leaves) if x.size}
-        self._ckpt.save(self._path(name), flat, force=True)
+        previous = self.dirs.get(name)
+        fresh = f"{os.path.basename(self._path(name))}@{uuid.uuid4().hex[:12]}"
+        self._ckpt.save(os.path.join(self.folder, fresh), flat)
         self._ckpt.wait_until_finished()
-        self.digests[name] = digest(self._path(name))
+        self.digests[name] = digest(os.path.join(self.folder, fresh))
+        self.dirs[name] = fresh
         self.done.update(done)
-        payload = self.stamp | {"done": self.done, "digests": self.digests}
+        payload = self.stamp | {"done": self.done, "digests": self.digests, "dirs": self.dirs}
         atomic_write(os.path.join(self.folder, "progress.json"),
                      json.dumps(payload, indent=1).encode())
+        if previous:
+            shutil.rmtree(os.path.join(self.folder, previous), ignore_errors=True)
 
     def restore(self, name: str, like: Any) -> Any:
         """Item `name`, restored into the structure, shapes and dtypes of `like`."""
-        path = self._path(name)
+        path = os.path.join(self.folder, self.dirs.get(name, os.path.basename(self._path(name))))
         if not os.path.isdir(path) or digest(path) != self.digests.get(name):
             raise CheckpointError(f"{name!r} in {self.folder} is missing or damaged; "
                                   "rerun without --resume")
