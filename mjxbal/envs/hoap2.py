@@ -36,8 +36,8 @@ from flax import struct
 from mjxbal.envs import base, hoap2_arm
 from mjxbal.envs.contract import State
 from mjxbal.envs.hoap2_arm import ArmGains
-from mjxbal.envs.hoap2_balance import GRAVITY, SOLE_AHEAD, BalanceGains, lean, lower_body
-from mjxbal.envs.hoap2_model import Hoap2Model
+from mjxbal.envs.hoap2_balance import GRAVITY, BalanceGains, ankle_mid, hip_weight, lean, lower_body
+from mjxbal.envs.hoap2_model import SOLE_AHEAD, Hoap2Model
 from mjxbal.envs.push import PushTask, push_force
 
 MODES = ("stand", "teach", "reproduce")
@@ -119,14 +119,12 @@ class Hoap2Env:
         r = self.robot
         com, _ = r.com(data)
         p, _ = r.zmp(data)
-        _, axes = hoap2_arm.board_frame(board)
-        into = -axes[:2, 2]
         height = jnp.maximum(r.sponge(data)[2], 0.05)
-        return r.mass * GRAVITY * jnp.dot(com[:2] - p, into) / height
+        return r.mass * GRAVITY * jnp.dot(com[:2] - p, _into(board)) / height
 
     def observe(self, data, task: Hoap2Task, w: jax.Array) -> jax.Array:
         r = self.robot
-        mid = data.xpos[r.feet].mean(0)
+        mid = ankle_mid(r, data)
         com, _ = r.com(data)
         p, _ = r.zmp(data)
         angle, _, _ = lean(r, data)
@@ -151,9 +149,8 @@ class Hoap2Env:
         back, which keeps the lean balanced while the reference changes)."""
         r = self.robot
         p, _ = r.zmp(data)
-        _, axes = hoap2_arm.board_frame(task.board)
-        into = -axes[:2, 2]
-        mid = data.xpos[r.feet].mean(0)[:2] + SOLE_AHEAD * into
+        into = _into(task.board)
+        mid = ankle_mid(r, data)[:2] + SOLE_AHEAD * into
         error = jnp.dot(p - mid, into)
         extra = self.config.zmp_feedback * r.mass * GRAVITY * error / r.sponge(data)[2]
         return jnp.maximum(self._press(task, t) + extra, 0.0)
@@ -161,10 +158,10 @@ class Hoap2Env:
     def _press(self, task: Hoap2Task, t: jax.Array) -> jax.Array:
         return hoap2_arm.path_at(task.force[:, None], task.duration, t)[0][0]
 
-    def _ctrl(self, data, task: Hoap2Task, t: jax.Array) -> tuple[jax.Array, jax.Array]:
+    def _ctrl(self, data, task: Hoap2Task, t: jax.Array) -> jax.Array:
         c, r = self.config, self.robot
         offset = self._lean_for_force(data, task, t) if c.mode == "reproduce" else None
-        tau, w = lower_body(r, data, c.balance, task.hip, offset)
+        tau, _ = lower_body(r, data, c.balance, task.hip, offset)
         if c.mode == "stand":
             arm = hoap2_arm.hold(r, data, c.arm)
         elif c.mode == "teach":
@@ -174,7 +171,7 @@ class Hoap2Env:
             arm = hoap2_arm.hybrid(r, data, c.arm, local, local_vel,
                                    self._hand_force_command(data, task, t), task.board)
         tau = tau.at[r.arm_act].set(arm)
-        return jnp.clip(tau, -9.0, 9.0), w
+        return jnp.clip(tau, -9.0, 9.0)
 
     def _hand_force(self, data, task: Hoap2Task, t: jax.Array) -> jax.Array:
         if self.config.mode != "teach":
@@ -191,11 +188,10 @@ class Hoap2Env:
 
         def before(d, k):
             t = k.astype(jnp.float32) * self.dt
-            tau, w = self._ctrl(d, task, t)
+            tau = self._ctrl(d, task, t)
             xfrc = jnp.zeros_like(d.xfrc_applied)
             xfrc = xfrc.at[r.chest, :3].set(push_force(task.push, k, self.dt))
             xfrc = xfrc.at[r.hand_body, :3].add(self._hand_force(d, task, t))
-            del w
             return d.replace(ctrl=tau, xfrc_applied=xfrc)
         return before
 
@@ -210,7 +206,7 @@ class Hoap2Env:
         zero = jnp.zeros((), jnp.float32)
         return State(data=data, obs=self.observe(data, task, zero), reward=zero, done=zero,
                      failed=zero, nonfinite=zero, step=jnp.zeros((), jnp.int32),
-                     metrics={"peak_hip_weight": zero}, info={"w": zero})
+                     metrics={"peak_hip_weight": zero})
 
     def step(self, state: State, action: jax.Array, task: Hoap2Task) -> State:
         """One control period of the controllers at the physics rate; a fall (a failure
@@ -221,7 +217,7 @@ class Hoap2Env:
                              state.step * self.n_substeps)
         finite = base.is_finite(data)
         r = self.robot
-        _, w = lower_body(r, data, self.config.balance, task.hip)
+        w = hip_weight(r, data, self.config.balance, task.hip)
         tilt = jnp.abs(base.tilt_angles(data.xmat[r.pelvis])).max()
         fell = (r.failure_gap(data) <= 0.0) | (tilt > self.config.max_tilt) | ~finite
         obs = jnp.where(finite, self.observe(data, task, w), 0.0)
@@ -232,6 +228,12 @@ class Hoap2Env:
         return State(data=data, obs=obs, reward=1.0 - failed, done=done, failed=failed,
                      nonfinite=jnp.maximum(state.nonfinite, (~finite).astype(jnp.float32)),
                      step=step, metrics={"peak_hip_weight": peak}, info=state.info)
+
+
+def _into(board: jax.Array) -> jax.Array:
+    """The horizontal unit vector (2,) from the robot into the board's face."""
+    _, axes = hoap2_arm.board_frame(board)
+    return -axes[:2, 2]
 
 
 def make(**overrides: Any) -> Hoap2Env:

@@ -26,10 +26,9 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from mjxbal.envs.hoap2_model import FOOT_HALF, Hoap2Model
+from mjxbal.envs.hoap2_model import FOOT_HALF, HIP_HALF_WIDTH, SOLE_AHEAD, Hoap2Model
 
 GRAVITY = 9.81
-SOLE_AHEAD = 0.01   # the sole's centre ahead of the ankle, m
 
 
 @dataclasses.dataclass(frozen=True)
@@ -81,7 +80,7 @@ def edge_fraction(model: Hoap2Model, data) -> jax.Array:
     p, _ = model.zmp(data)
     d = p - ankle_mid(model, data)[:2]
     toe, heel = SOLE_AHEAD + FOOT_HALF[0], FOOT_HALF[0] - SOLE_AHEAD
-    side = 0.039 + FOOT_HALF[1]
+    side = HIP_HALF_WIDTH + FOOT_HALF[1]
     fx = jnp.where(d[0] > 0, d[0] / toe, -d[0] / heel)
     return jnp.maximum(fx, jnp.abs(d[1]) / side)
 

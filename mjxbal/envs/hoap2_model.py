@@ -26,6 +26,8 @@ FSR_SITES = tuple(f"{s}_fsr_{i}" for s in SIDES for i in range(4))
 FAILURE_POINTS = {"head": 0.05, "chest": 0.08, "pelvis": 0.05, "left_shank": 0.025,
                   "right_shank": 0.025, "left_hand": 0.02, "right_hand": 0.02}
 FOOT_HALF = (0.0475, 0.0325)  # sole half length and half width, m
+SOLE_AHEAD = 0.01             # the sole's centre ahead of the ankle, m
+HIP_HALF_WIDTH = 0.039        # the hips (and feet) to each side of the pelvis centre, m
 
 
 def stance_qpos(m: mujoco.MjModel) -> np.ndarray:

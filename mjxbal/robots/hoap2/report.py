@@ -11,13 +11,11 @@ from typing import Any
 import numpy as np
 
 from mjxbal.envs.hoap2 import OBS_NAMES
-from mjxbal.envs.hoap2_model import FOOT_HALF
+from mjxbal.envs.hoap2_model import FOOT_HALF, HIP_HALF_WIDTH, SOLE_AHEAD
 from mjxbal.files import pyplot, save_figure, write_csv, write_json
 from mjxbal.robots.hoap2.demos import FADE_S, TITLES
 
 COL = {n: i for i, n in enumerate(OBS_NAMES)}
-HIP_HALF_WIDTH = 0.039    # the feet's centres to each side of the midpoint, m
-SOLE_AHEAD = 0.01
 
 
 def _rms(x: np.ndarray) -> float:
