@@ -27,7 +27,7 @@ import numpy as np
 from flax import struct
 
 from mjxbal.agents.discretise import Discretiser
-from mjxbal.agents.qlearning import QLearningConfig, cell_counts
+from mjxbal.agents.qlearning import QLearningConfig, averaged_add
 
 
 @struct.dataclass
@@ -99,16 +99,6 @@ def greedy(q: jax.Array, visits: jax.Array, disc: Discretiser, mirror: Mirror,
     return choose(q[row], visits[row], flipped, own, mirror, min_visits)
 
 
-def explore(greedy_action: jax.Array, num_actions: int, key: jax.Array,
-            epsilon: jax.Array) -> jax.Array:
-    """epsilon-greedy around a greedy action: a uniform random action with
-    probability epsilon."""
-    k_explore, k_action = jax.random.split(key)
-    random_action = jax.random.randint(k_action, (), 0, num_actions)
-    return jnp.where(jax.random.uniform(k_explore) < epsilon, random_action,
-                     greedy_action).astype(jnp.int32)
-
-
 def _value(q: jax.Array, disc: Discretiser, mirror: Mirror, obs: jax.Array,
            offset: jax.Array) -> jax.Array:
     """max over the choosable actions of the observation's row."""
@@ -132,8 +122,7 @@ def update(q: jax.Array, visits: jax.Array, disc: Discretiser, mirror: Mirror,
     target = reward + config.gamma * (1.0 - terminal) * value
     delta = target - q[row, a]
     weight = jnp.ones_like(delta) if mask is None else mask.astype(delta.dtype)
-    count = cell_counts(row * q.shape[-1] + a, weight)
-    q = q.at[row, a].add(config.alpha * delta * weight / jnp.maximum(count, 1.0))
+    q = averaged_add(q, row, a, delta, weight, config.alpha)
     # a state that is its own mirror: the visit counts the mirror action too, and the
     # row is averaged with its mirror (x + y == y + x in floats: exactly symmetric)
     a_m = mirror.actions[a]

@@ -42,12 +42,19 @@ def greedy(q: jax.Array, state: jax.Array) -> jax.Array:
     return jnp.argmax(q[state], axis=-1).astype(jnp.int32)
 
 
+def explore(greedy_action: jax.Array, num_actions: int, key: jax.Array,
+            epsilon: jax.Array) -> jax.Array:
+    """epsilon-greedy around a greedy action: a uniform random action with
+    probability epsilon."""
+    k_explore, k_action = jax.random.split(key)
+    random_action = jax.random.randint(k_action, (), 0, num_actions)
+    return jnp.where(jax.random.uniform(k_explore) < epsilon, random_action,
+                     greedy_action).astype(jnp.int32)
+
+
 def act(q: jax.Array, state: jax.Array, key: jax.Array, epsilon: jax.Array) -> jax.Array:
     """epsilon-greedy action for one state index (vmap for a batch)."""
-    k_explore, k_action = jax.random.split(key)
-    explore = jax.random.uniform(k_explore) < epsilon
-    random_action = jax.random.randint(k_action, (), 0, q.shape[-1])
-    return jnp.where(explore, random_action, greedy(q, state)).astype(jnp.int32)
+    return explore(greedy(q, state), q.shape[-1], key, epsilon)
 
 
 def td_error(q: jax.Array, state: jax.Array, action: jax.Array, reward: jax.Array,
@@ -84,6 +91,12 @@ def update(q: jax.Array, state: jax.Array, action: jax.Array, reward: jax.Array,
     delta = td_error(q, state, action, jnp.atleast_1d(reward), jnp.atleast_1d(next_state),
                      jnp.atleast_1d(terminal), config.gamma)
     weight = jnp.ones_like(delta) if mask is None else jnp.atleast_1d(mask).astype(delta.dtype)
+    return averaged_add(q, state, action, delta, weight, config.alpha)
+
+
+def averaged_add(q: jax.Array, state: jax.Array, action: jax.Array, delta: jax.Array,
+                 weight: jax.Array, alpha: jax.Array) -> jax.Array:
+    """q[s, a] += alpha * delta for a batch, transitions that share a (s, a) cell
+    averaged (weighted by `weight`), so the step per cell stays alpha."""
     count = cell_counts(state * q.shape[-1] + action, weight)
-    step = config.alpha * delta * weight / jnp.maximum(count, 1.0)
-    return q.at[state, action].add(step)
+    return q.at[state, action].add(alpha * delta * weight / jnp.maximum(count, 1.0))

@@ -13,12 +13,12 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
-from mjxbal.agents import mirror_q
+from mjxbal.agents import mirror_q, qlearning
 from mjxbal.agents.discretise import Discretiser
 from mjxbal.agents.mirror_q import Mirror
 from mjxbal.agents.qlearning import QLearningConfig
 from mjxbal.batching import DEFAULT_CHUNK, on_every_device, sharded_vmap, tree_where
-from mjxbal.loops.qlearning import TaskFn, TrainStats
+from mjxbal.loops.qlearning import TaskFn, TrainStats, tally
 from mjxbal.loops.rollout import Policy, memoryless
 
 
@@ -58,14 +58,8 @@ def _learn(disc: Discretiser, mirror: Mirror, config: QLearningConfig, learner: 
         flat_q, flat_v = mirror_q.update(q.reshape(k * s, n_act), visits.reshape(k * s, n_act),
                                          disc, mirror, obs, a, reward, next_obs, terminal,
                                          config, offset=offset)
-        ret = ret + reward
-        endf = ended.astype(jnp.float32)
-        stats = TrainStats(episodes=stats.episodes + endf.sum(),
-                           failures=stats.failures + (endf * terminal).sum(),
-                           env_steps=stats.env_steps + ret.shape[0],
-                           return_sum=stats.return_sum + (endf * ret).sum())
-        return (flat_q.reshape(q.shape), flat_v.reshape(q.shape), stats,
-                jnp.where(ended, 0.0, ret))
+        stats, ret = tally(stats, ret, reward, terminal, ended)
+        return flat_q.reshape(q.shape), flat_v.reshape(q.shape), stats, ret
     return learn
 
 
@@ -86,7 +80,7 @@ def group_segment(env: Any, disc: Discretiser, mirror: Mirror, config: QLearning
         row, flipped, own = mirror_q.canonical(disc, mirror, c.state.obs)
         values = c.q[learner, row]
         best = mirror_q.choose(values, jnp.zeros_like(values), flipped, own, mirror)
-        a = jax.vmap(mirror_q.explore, in_axes=(0, None, 0, None))(
+        a = jax.vmap(qlearning.explore, in_axes=(0, None, 0, None))(
             best, env.num_actions, jax.random.split(k_act, n), config.epsilon)
         nxt = step_all(c.state, a, c.task)
         ended = nxt.done > 0

@@ -46,6 +46,19 @@ class TrainCarry:
     stats: TrainStats
 
 
+def tally(stats: TrainStats, ret: jax.Array, reward: jax.Array, terminal: jax.Array,
+          ended: jax.Array) -> tuple[TrainStats, jax.Array]:
+    """The totals after one step of every env (all (envs,)), and each env's running
+    return (reset to 0 where its episode ended)."""
+    ret = ret + reward
+    endf = ended.astype(jnp.float32)
+    stats = TrainStats(episodes=stats.episodes + endf.sum(),
+                       failures=stats.failures + (endf * terminal).sum(),
+                       env_steps=stats.env_steps + ret.shape[0],
+                       return_sum=stats.return_sum + (endf * ret).sum())
+    return stats, jnp.where(ended, 0.0, ret)
+
+
 def train_init(env: Any, disc: Discretiser, key: jax.Array, task_fn: TaskFn,
                num_envs: int, q: jax.Array | None = None, q_init: float = 0.0) -> TrainCarry:
     """`num_envs` envs at their reset state with fresh tasks, and a Q-table
@@ -86,13 +99,8 @@ def train_segment(env: Any, disc: Discretiser, config: QLearningConfig, carry: T
                                  cat(s2, disc(next_m)), cat(terminal, terminal), config)
         else:
             q = qlearning.update(q, s, a, reward, s2, terminal, config)
-        ret = ret + reward
-        endf = ended.astype(jnp.float32)
-        stats = TrainStats(episodes=stats.episodes + endf.sum(),
-                           failures=stats.failures + (endf * terminal).sum(),
-                           env_steps=stats.env_steps + num_envs,
-                           return_sum=stats.return_sum + (endf * ret).sum())
-        return q, stats, jnp.where(ended, 0.0, ret)
+        stats, ret = tally(stats, ret, reward, terminal, ended)
+        return q, stats, ret
 
     learn_everywhere = on_every_device(learn, devices)
 
