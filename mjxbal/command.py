@@ -1,6 +1,7 @@
 """What every mjxbal command line shares: a parser that answers bad input in one line
 (exit code 2), flags built from a settings dataclass, the output-folder check, version
-info, the log helper, and the start of JAX (devices, compile cache). Importing this
+info, the job runner with its console (`mjxbal.console`), and the start of JAX (devices,
+compile cache). Importing this
 module does not import JAX: arguments are checked before that cost is paid."""
 from __future__ import annotations
 
@@ -9,13 +10,12 @@ import dataclasses
 import os
 import platform
 import sys
-import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from mjxbal import console
 from mjxbal import settings as settings_mod
-
-Log = Callable[[str], None]
+from mjxbal.console import Log, add_console_flags  # noqa: F401  (re-exported for the CLIs)
 
 
 class UsageError(Exception):
@@ -79,17 +79,27 @@ def parse_settings(parser: argparse.ArgumentParser, argv: Sequence[str] | None, 
     return args, found.resolved()
 
 
-def run_job(prog: str, devices: int, job: Callable[[int, Log], str]) -> int:
-    """Start JAX on `devices` (0: all), run `job(device count, log)` and print what it
-    returns; a device count JAX cannot give or a `Refused` job is one line and exit 2."""
-    try:
-        n_dev = start_jax(devices)
-    except ValueError as e:
-        return fail(prog, f"--devices: {e}")
-    try:
-        print(job(n_dev, logger(time.perf_counter())))
-    except Refused as e:
-        return fail(prog, str(e))
+def run_job(prog: str, devices: int, job: Callable[[int, Log], str],
+            flags: argparse.Namespace | None = None, log_dir: str | None = None,
+            compile_cache: bool = True) -> int:
+    """Start JAX on `devices` (0: all; with the persistent compile cache unless told
+    not to), run `job(device count, log)` and print what it returns. `flags` carries
+    --quiet/--verbose (`console.add_console_flags`); without --verbose the native
+    libraries' messages go to `log_dir`/native.log. A device count JAX cannot give or a
+    `Refused` job is one line and exit 2."""
+    verbose = bool(getattr(flags, "verbose", False))
+    path = None if verbose else console.default_log_path(log_dir)
+    with console.native_messages_to(path):
+        log = console.Console(quiet=bool(getattr(flags, "quiet", False)))
+        try:
+            n_dev = start_jax(devices, compile_cache)
+        except ValueError as e:
+            return fail(prog, f"--devices: {e}")
+        try:
+            result = job(n_dev, log)
+        except Refused as e:
+            return fail(prog, str(e))
+    print(result)
     return 0
 
 
@@ -116,13 +126,6 @@ def versions() -> dict[str, str]:
         except md.PackageNotFoundError:
             out[pkg] = "not installed"
     return out
-
-
-def logger(t0: float) -> Log:
-    """Progress lines on stderr, stamped with the seconds since `t0`."""
-    def log(msg: str) -> None:
-        print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr, flush=True)
-    return log
 
 
 def start_jax(requested_devices: int, compile_cache: bool = True) -> int:

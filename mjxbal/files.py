@@ -38,6 +38,15 @@ def write_json(path: str, payload: dict[str, Any]) -> None:
     atomic_write(path, (json.dumps(payload, indent=2) + "\n").encode())
 
 
+def write_npz(path: str, arrays: dict[str, Any]) -> None:
+    """Named arrays as one compressed .npz."""
+    import numpy as np
+
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    atomic_write(path, buf.getvalue())
+
+
 def pyplot() -> Any:
     """matplotlib's pyplot on the Agg backend (no screen needed)."""
     import matplotlib

@@ -8,10 +8,10 @@ import pathlib
 import pytest
 
 PACKAGE = pathlib.Path(__file__).resolve().parents[1] / "mjxbal"
-INFRA = {"files", "settings", "command", "devices", "batching", "compile_cache", "physics"}
-LAYER = {"envs": 1, "agents": 1, "loops": 2, "runner": 3, "robots": 4,
+INFRA = {"files", "settings", "command", "console", "devices", "batching", "compile_cache", "physics"}
+LAYER = {"envs": 1, "agents": 1, "loops": 2, "runner": 3, "robots": 4, "render": 5,
          "sweep": 5, "experiments": 5, "bench": 5}
-CLIS = {"sweep", "experiments", "bench"}
+CLIS = {"sweep", "experiments", "bench", "render"}
 
 
 def imports(path: pathlib.Path) -> set[str]:

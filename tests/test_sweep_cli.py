@@ -116,6 +116,27 @@ def test_tiny_sweep_end_to_end(tiny_full):
     assert not [f for f in os.listdir(out) if f.startswith(".tmp-")], "no temp files left"
 
 
+@pytest.mark.timeout(300)
+def test_a_clip_replays_the_sweeps_own_cell(tiny_full):
+    """`python -m mjxbal.render --from`: the sweep's controllers on one of its cells,
+    replayed by its compiled code, give the outcome the sweep recorded; 10 frames."""
+    out, _ = tiny_full
+    clip = out / "clip.gif"
+    r = subprocess.run([sys.executable, "-m", "mjxbal.render", "--from", str(out / "sweep.json"),
+                        "--direction", "90", "--impulse", "32", "--frames", "10",
+                        "--size", "160x128", "--out", str(clip)],
+                       capture_output=True, text=True, timeout=280,
+                       env={**os.environ, "MUJOCO_GL": "egl"})
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "note:" not in r.stderr, "the replay found what the sweep found"
+    survived = rows(out)[1]["baseline_impulse"] >= 32
+    assert ("lower body only (arms held): survived" in r.stdout) == survived, r.stdout
+    from mjxbal.render import video
+    shots = video.read(str(clip))
+    assert len(shots) == 10
+    assert np.abs(shots[0].astype(int) - shots[-1].astype(int)).mean() > 0.5
+
+
 def kill_when(out, marker, *args):
     """Start a sweep and kill it (SIGKILL) once `marker` appears on its stderr."""
     proc = subprocess.Popen([sys.executable, "-m", "mjxbal.sweep", *args, "--out", str(out)],

@@ -96,6 +96,7 @@ def checked(argv: Sequence[str] | None) -> tuple[argparse.Namespace, list[int]]:
                    help="timed runs per engine, taken in turns; the best of each is kept")
     p.add_argument("--json", default=None, help="write the figures to this JSON file")
     p.add_argument("--plot", default=None, help="draw steps/s against batch size to this PNG")
+    command.add_console_flags(p)
     args = p.parse_args(argv)
     try:
         sizes = [int(x) for x in args.sizes.split(",") if x.strip()]
@@ -114,33 +115,45 @@ def checked(argv: Sequence[str] | None) -> tuple[argparse.Namespace, list[int]]:
     return args, sizes
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    try:
-        args, sizes = checked(argv)
-        # no persistent compile cache here: the compile times are real
-        n_dev = command.start_jax(args.devices, compile_cache=False)
-    except (command.UsageError, ValueError) as e:
-        return command.fail(PROG, str(e))
+def run_bench(args: argparse.Namespace, sizes: list[int], n_dev: int, log: command.Log) -> str:
+    """Every batch size in turn, a row printed as each finishes; returns the summary."""
     import jax
 
     from mjxbal.bench import native
+    from mjxbal.console import progress
 
     print(f"MJX on {n_dev} {jax.devices()[0].platform.upper()} device(s); native MuJoCo on "
           f"{native.threads()} threads", flush=True)
     print(f"{'batch':>6} {'MJX steps/s':>12} {'native steps/s':>15} {'MJX/native':>10} "
           f"{'compile s':>9} {'peak MiB':>9}   (physics steps; robot {args.robot})", flush=True)
     rows = []
-    for batch in sizes:
-        r = bench_size(args.robot, batch, args.chunk, n_dev, args.repeats)
-        rows.append(r)
-        print(f"{r['batch']:>6} {r['mjx_physics_steps_per_s']:>12.0f} "
-              f"{r['native_physics_steps_per_s']:>15.0f} {r['ratio_mjx_over_native']:>10.3f} "
-              f"{r['compile_s']:>9.1f} {r['peak_rss_mib']:>9.0f}", flush=True)
-    best = max(rows, key=lambda r: r["ratio_mjx_over_native"])
-    print(f"best ratio {best['ratio_mjx_over_native']:.3f} at batch {best['batch']}")
+    shown = progress(log, "batch size", len(sizes), 0)
+    try:
+        for i, batch in enumerate(sizes):
+            t0 = time.perf_counter()
+            r = bench_size(args.robot, batch, args.chunk, n_dev, args.repeats)
+            rows.append(r)
+            print(f"{r['batch']:>6} {r['mjx_physics_steps_per_s']:>12.0f} "
+                  f"{r['native_physics_steps_per_s']:>15.0f} {r['ratio_mjx_over_native']:>10.3f} "
+                  f"{r['compile_s']:>9.1f} {r['peak_rss_mib']:>9.0f}", flush=True)
+            shown.tick(time.perf_counter() - t0, i)
+    finally:
+        shown.close()
     if args.json:
         from mjxbal.files import write_json
         write_json(args.json, {"robot": args.robot, "rows": rows, "versions": command.versions()})
     if args.plot:
         plot(args.plot, args.robot, rows)
-    return 0
+    best = max(rows, key=lambda r: r["ratio_mjx_over_native"])
+    return f"best ratio {best['ratio_mjx_over_native']:.3f} at batch {best['batch']}"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    try:
+        args, sizes = checked(argv)
+    except command.UsageError as e:
+        return command.fail(PROG, str(e))
+    # no persistent compile cache here: the compile times are real
+    return command.run_job(PROG, args.devices, lambda n_dev, log: run_bench(args, sizes, n_dev,
+                                                                            log),
+                           args, compile_cache=False)

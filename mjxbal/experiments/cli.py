@@ -31,6 +31,7 @@ def parser(robot: str) -> argparse.ArgumentParser:
                               "and numbers (CSV/JSON).")
     p.add_argument("robot", help=f"one of: {', '.join(robots.with_job('study_settings'))}")
     p.add_argument("--out", default=None, help="output folder (default results/experiments/ROBOT)")
+    command.add_console_flags(p)
     p.add_argument("--resume", action="store_true",
                    help="continue an interrupted study from the checkpoint in --out")
     command.add_settings_flags(p, robots.get(robot).study_settings)
@@ -69,4 +70,4 @@ def main(argv: Sequence[str] | None = None) -> int:
     except command.UsageError as e:
         return command.fail(PROG, str(e))
     return command.run_job(PROG, settings.devices, lambda n_dev, log: run_study(
-        robot, dataclasses.replace(settings, devices=n_dev), args, log))
+        robot, dataclasses.replace(settings, devices=n_dev), args, log), args, args.out)

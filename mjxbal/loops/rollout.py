@@ -4,10 +4,15 @@ an episode of any policy (learned or scripted) and returns one `Trace` type.
 A policy is `act(memory, obs, key) -> (action, memory)` from `init(obs)`: a greedy
 Q-table, a DQN's net, the ad-hoc arm controller (whose memory is the last torso angle)
 or a constant. Once the episode has ended the env state is frozen, so a trace's final
-state is the state the episode ended in."""
+state is the state the episode ended in.
+
+`recording(fn)` makes every rollout traced inside it also keep `fn(state)` per control
+step (`Trace.frames`): a clip replays what the sweep's own compiled code computed,
+without each robot's evaluation having to pass a recorder down."""
 from __future__ import annotations
 
-from typing import Any, Callable, NamedTuple
+import contextlib
+from typing import Any, Callable, Iterator, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -50,6 +55,20 @@ def either(flag: jax.Array, when_true: Policy, when_false: Policy) -> Policy:
     return Policy(act=act, init=lambda obs: (when_true.init(obs), when_false.init(obs)))
 
 
+_RECORDERS: list[Callable[[Any], Any]] = []
+
+
+@contextlib.contextmanager
+def recording(record: Callable[[Any], Any]) -> Iterator[None]:
+    """While tracing inside this context, rollouts keep `record(state)` of the state
+    before each control step in `Trace.frames` (leading axis: the step)."""
+    _RECORDERS.append(record)
+    try:
+        yield
+    finally:
+        _RECORDERS.pop()
+
+
 @struct.dataclass
 class Trace:
     """How an episode went. Per step (only with `keep_steps`, else None): `obs[t]` the
@@ -66,6 +85,7 @@ class Trace:
     obs: jax.Array | None = None
     actions: jax.Array | None = None
     alive: jax.Array | None = None
+    frames: Any = None
 
     @property
     def survived(self) -> jax.Array:
@@ -78,6 +98,7 @@ def rollout(env: Any, policy: Policy, key: jax.Array, task: Any, num_steps: int,
     restarting after the episode ends. The policy's keys are drawn from `key` too."""
     start = env.reset(key, task)
     k_policy = jax.random.fold_in(key, 1)
+    record = _RECORDERS[-1] if _RECORDERS else None
 
     def body(carry, t):
         s, memory, ret = carry
@@ -86,12 +107,13 @@ def rollout(env: Any, policy: Policy, key: jax.Array, task: Any, num_steps: int,
         nxt = tree_where(live, env.step(s, action, task), s)
         ret = ret + jnp.where(live, nxt.reward, 0.0)
         seen = (s.obs, action, live.astype(jnp.float32)) if keep_steps else None
-        return (nxt, new_memory, ret), seen
+        return (nxt, new_memory, ret), (seen, record(s) if record else None)
 
     carry = (start, policy.init(start.obs), jnp.zeros((), jnp.float32))
-    (final, _, ret), seen = jax.lax.scan(body, carry, jnp.arange(num_steps, dtype=jnp.int32))
+    (final, _, ret), (seen, frames) = jax.lax.scan(body, carry,
+                                                   jnp.arange(num_steps, dtype=jnp.int32))
     ended = final.done > 0
     obs, actions, alive = seen if keep_steps else (None, None, None)
     return Trace(end_step=jnp.where(ended, final.step, num_steps).astype(jnp.int32),
                  failed=final.failed, nonfinite=final.nonfinite, episode_return=ret,
-                 metrics=final.metrics, obs=obs, actions=actions, alive=alive)
+                 metrics=final.metrics, obs=obs, actions=actions, alive=alive, frames=frames)

@@ -1,8 +1,8 @@
 """The one loop that runs a job's pieces: each piece is a compiled, vmapped program
 (a training segment, a block of grid cells, a segment of a group of DQN runs); each
 finished piece is checkpointed, and a resumed job restores the pieces it has and
-runs the rest, to the result of the uninterrupted job. Progress lines and timing are
-kept here, outside jit."""
+runs the rest, to the result of the uninterrupted job. Progress (`mjxbal.console`) and
+timing are kept here, outside jit."""
 from __future__ import annotations
 
 import time
@@ -14,26 +14,10 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjxbal.batching import pad_rows
+from mjxbal.console import progress
 from mjxbal.runner.checkpoint import Checkpoint
 
 Log = Callable[[str], None]
-
-
-class Progress:
-    """Per-piece progress lines with env steps/s and an ETA."""
-
-    def __init__(self, log: Log, what: str, total: int, steps_each: int):
-        self.log, self.what, self.total, self.steps_each = log, what, total, steps_each
-        self.done = 0
-        self.seconds = 0.0
-
-    def tick(self, seconds: float, index: int, note: str = "") -> None:
-        self.done += 1
-        self.seconds += seconds
-        rate = self.done * self.steps_each / max(self.seconds, 1e-9)
-        eta = (self.total - index - 1) * self.seconds / self.done
-        self.log(f"{self.what} {index + 1}/{self.total}: {rate:,.0f} env steps/s, "
-                 f"ETA {eta:.0f} s{note and ', ' + note}")
 
 
 def split_blocks(n: int, size: int) -> list[tuple[int, int]]:
@@ -90,14 +74,17 @@ class Runner:
             return carry
         self.log(f"compiling {what} ...")
         compiled = self.compile(segment, carry, jnp.int32(0))
-        progress = Progress(self.log, what, count, steps_each)
-        for i in range(done["pieces"], count):
-            carry, seconds = self._timed(compiled, carry, jnp.int32(i))
-            stop = i + 1 == count or (finished is not None and finished(carry))
-            self._save(name, name, carry, i + 1, stop)
-            progress.tick(seconds, i, note(carry) if note else "")
-            if stop:
-                break
+        shown = progress(self.log, what, count, steps_each, done["pieces"])
+        try:
+            for i in range(done["pieces"], count):
+                carry, seconds = self._timed(compiled, carry, jnp.int32(i))
+                stop = i + 1 == count or (finished is not None and finished(carry))
+                self._save(name, name, carry, i + 1, stop)
+                shown.tick(seconds, i, note(carry) if note else "")
+                if stop:
+                    break
+        finally:
+            shown.close()
         return carry
 
     def blocks(self, name: str, what: str, fn: Callable[..., Any], shared: Any,
@@ -118,12 +105,15 @@ class Runner:
         if first < len(spans):
             self.log(f"compiling {what}s ({len(spans)} of {size} rows) ...")
             compiled = self.compile(fn, shared, *take(*spans[0]))
-            progress = Progress(self.log, what, len(spans), steps_each * size)
-            for b in range(first, len(spans)):
-                out, seconds = self._timed(compiled, shared, *take(*spans[b]))
-                self._save(name, f"{name}_{b}", out, b + 1, b + 1 == len(spans))
-                outputs.append(out)
-                progress.tick(seconds, b)
+            shown = progress(self.log, what, len(spans), steps_each * size, first)
+            try:
+                for b in range(first, len(spans)):
+                    out, seconds = self._timed(compiled, shared, *take(*spans[b]))
+                    self._save(name, f"{name}_{b}", out, b + 1, b + 1 == len(spans))
+                    outputs.append(out)
+                    shown.tick(seconds, b)
+            finally:
+                shown.close()
         parts = [jax.tree.map(lambda x, k=hi - lo: np.asarray(x)[:k], o)
                  for o, (lo, hi) in zip(outputs, spans, strict=True)]
         return jax.tree.map(lambda *xs: np.concatenate(xs), *parts)

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from mjxbal.files import pyplot, save_figure, write_csv, write_json
+from mjxbal.runner import saved
 from mjxbal.runner.sweep import Column, SweepResult, SweepSpec
 
 
@@ -83,9 +84,10 @@ def table(result: SweepResult, columns: list[Column], note: str) -> str:
 
 def write(out_dir: str, robot: str, result: SweepResult, columns: list[Column],
           meta_: dict[str, Any]) -> None:
-    """sweep.csv, sweep.json and polar.png under `out_dir`."""
+    """sweep.csv, sweep.json, polar.png and sweep.npz (for clips) under `out_dir`."""
     table_rows = rows(result, columns)
     write_csv(os.path.join(out_dir, "sweep.csv"), table_rows)
     write_json(os.path.join(out_dir, "sweep.json"),
                {"robot": robot, "rows": table_rows, "meta": meta_})
     polar(os.path.join(out_dir, "polar.png"), robot, result, columns)
+    saved.save(os.path.join(out_dir, "sweep.npz"), result)

@@ -30,6 +30,7 @@ class SweepResult:
     trained: dict[str, Any]      # the spec's training summary (numbers, for the meta)
     compile_s: float
     run_s: float
+    shared: Any = None           # what the training made (the learned controllers)
 
     def survived(self, controller: str) -> np.ndarray:
         return np.asarray(self.outcomes[controller].survived)
@@ -54,6 +55,8 @@ class SweepSpec(Protocol):
 
     robot: str
     controllers: tuple[str, ...]   # keys of evaluate_cell's outcome dict
+    labels: dict[str, str]         # controller -> what the plot and a clip call it
+    mj_model: Any                  # the MuJoCo model the cells simulate (a clip draws it)
     metric_names: tuple[str, ...]  # the env's declared failure metrics, counted per controller
     block_cells: int               # grid cells per checkpointed block
     chunk: int                     # cells per vmapped chunk on each device
@@ -85,20 +88,38 @@ class SweepSpec(Protocol):
         ...
 
 
+@dataclasses.dataclass(frozen=True)
+class Grid:
+    """A sweep's cells, direction-major (row i * len(impulses) + j), each with its own
+    evaluation key, and the training key: one function so that a clip replays exactly
+    the episode the sweep evaluated."""
+
+    directions_deg: np.ndarray
+    impulses: np.ndarray
+    cells: Any                 # a batched PushTask, one row per cell
+    keys: jax.Array            # (cells, 2)
+    train_key: jax.Array
+
+    @classmethod
+    def of(cls, settings: Any) -> "Grid":
+        dirs = grid.directions(settings.directions)
+        imps = grid.impulses(settings.resolution, settings.max_impulse)
+        k_train, k_eval = jax.random.split(jax.random.PRNGKey(settings.seed))
+        return cls(dirs, imps, grid.push_cells(dirs, imps),
+                   jax.random.split(k_eval, len(dirs) * len(imps)), k_train)
+
+
 def run(spec: SweepSpec, settings: Any, runner: Runner) -> SweepResult:
     """Train, then evaluate every cell of `settings`' grid, block by block."""
-    dirs = grid.directions(settings.directions)
-    imps = grid.impulses(settings.resolution, settings.max_impulse)
-    cells = grid.push_cells(dirs, imps)
-    n_cells = len(dirs) * len(imps)
-    k_train, k_eval = jax.random.split(jax.random.PRNGKey(settings.seed))
-    shared, trained = spec.train(runner, k_train)
+    g = Grid.of(settings)
+    dirs, imps, n_cells = g.directions_deg, g.impulses, g.keys.shape[0]
+    shared, trained = spec.train(runner, g.train_key)
 
     def evaluate_block(shared, tasks, keys, index):
         return sharded_vmap(partial(spec.evaluate_cell, shared), spec.chunk, spec.devices)(
             tasks, keys, index)
 
-    rows = (cells, jax.random.split(k_eval, n_cells), jnp.arange(n_cells, dtype=jnp.int32))
+    rows = (g.cells, g.keys, jnp.arange(n_cells, dtype=jnp.int32))
     out = runner.blocks("eval", "push block", evaluate_block, shared, rows, spec.block_cells,
                         spec.cell_env_steps())
     shape = (len(dirs), len(imps))
@@ -108,4 +129,5 @@ def run(spec: SweepSpec, settings: Any, runner: Runner) -> SweepResult:
         runner.log(f"evaluated {name}: {ok}/{np.asarray(outcomes[name].survived).size} "
                    "episodes survived")
     return SweepResult(directions_deg=dirs, impulses=imps, outcomes=outcomes,
-                       trained=trained, compile_s=runner.compile_s, run_s=runner.run_s)
+                       trained=trained, compile_s=runner.compile_s, run_s=runner.run_s,
+                       shared=jax.tree.map(np.asarray, shared))

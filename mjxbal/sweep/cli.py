@@ -20,6 +20,7 @@ def parser(robot: str) -> argparse.ArgumentParser:
     p.add_argument("--robot", default=DEFAULT_ROBOT,
                    help=f"one of: {', '.join(robots.with_job('sweep_settings'))}")
     p.add_argument("--out", default=None, help="output folder (default results/<robot>/)")
+    command.add_console_flags(p)
     p.add_argument("--resume", action="store_true",
                    help="continue an interrupted sweep from the checkpoint in --out")
     command.add_settings_flags(p, robots.get(robot).sweep_settings)
@@ -60,4 +61,4 @@ def main(argv: Sequence[str] | None = None) -> int:
         log(f"{robot} sweep on {n_dev} device(s)")
         return run_sweep(robot, settings, args.out, args.resume, log)
 
-    return command.run_job(PROG, settings.devices, job)
+    return command.run_job(PROG, settings.devices, job, args, args.out)

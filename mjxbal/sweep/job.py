@@ -32,4 +32,4 @@ def run_sweep(robot: str, settings: Any, out_dir: str, resume: bool, log: comman
             f"wall {wall:.1f} s (compile {result.compile_s:.1f} s), {meta['env_steps']} env "
             f"steps ({meta['physics_steps']} physics steps), "
             f"{meta['physics_steps_per_s']:.0f} physics steps/s; non-finite episodes "
-            f"{counts['nonfinite_episodes']}; wrote {out_dir}/sweep.csv, sweep.json, polar.png")
+            f"{counts['nonfinite_episodes']}; wrote {out_dir}/sweep.csv, sweep.json, polar.png, sweep.npz")

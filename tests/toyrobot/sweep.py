@@ -9,11 +9,13 @@ from toyrobot.env import SliderEnv
 class SliderSweep:
     robot = "slider"
     controllers = ("free", "braked")
+    labels = {"free": "sliding free", "braked": "braked"}
     note = "(N·s; expected c·d and (c + k)·d, less one step's overshoot)"
 
     def __init__(self, settings):
         self.s = settings
         self.env = SliderEnv()
+        self.mj_model = self.env.mj_model
         self.metric_names = self.env.metric_names
         self.chunk = self.block_cells = settings.chunk
         self.devices = settings.devices

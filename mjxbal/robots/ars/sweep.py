@@ -68,11 +68,13 @@ class ArsSweep:
 
     robot = "ars"
     controllers = CONTROLLERS
+    labels = LABELS
     note = "(N·s; paper: ratio 1.01-1.14)"
 
     def __init__(self, settings: ArsSweepSettings):
         self.s = s = settings.resolved()
         self.env = envs.make("ars")
+        self.mj_model = self.env.mj_model   # what a clip draws
         self.metric_names = self.env.metric_names
         self.disc = discretiser(self.env, s.bins)
         self.qcfg = QLearningConfig()

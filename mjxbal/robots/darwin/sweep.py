@@ -40,11 +40,13 @@ class DarwinSweep:
 
     robot = "darwin"
     controllers = CONTROLLERS
+    labels = LABELS
     note = "(N·s; walking on flat ground)"
 
     def __init__(self, settings: DarwinSweepSettings):
         self.s = s = settings
         self.env = envs.make("darwin", episode_time=s.push_time + s.horizon)
+        self.mj_model = self.env.mj_model   # what a clip draws
         self.metric_names: tuple[str, ...] = ()
         self.chunk = self.block_cells = s.chunk
         self.devices = s.devices

@@ -30,12 +30,14 @@ class Hoap2Sweep:
 
     robot = "hoap2"
     controllers = CONTROLLERS
+    labels = LABELS
     note = "(N·s; pushes on the chest)"
     metric_names: tuple[str, ...] = ()
 
     def __init__(self, settings: Hoap2SweepSettings):
         self.s = s = settings
         self.env = envs.make("hoap2", episode_time=s.push_time + s.push_duration + s.horizon)
+        self.mj_model = self.env.mj_model   # what a clip draws
         self.chunk = self.block_cells = s.chunk
         self.devices = s.devices
 

@@ -39,12 +39,14 @@ class NaoSweep:
 
     robot = "nao"
     controllers = CONTROLLERS
+    labels = LABELS
     note = "(N·s)"
 
     def __init__(self, settings: NaoSweepSettings):
         self.s = s = settings
         self.dqn_env = envs.make("nao")                  # 86 ms control period, start nudge
         self.eval_env = envs.make("nao", init_rate=0.0)  # the same, started exactly balanced
+        self.mj_model = self.eval_env.mj_model   # what a clip draws
         self.adhoc_env = policies.adhoc_env(init_rate=0.0)
         self.metric_names = self.eval_env.metric_names
         self.config = DQNConfig()

@@ -1,0 +1,5 @@
+import sys
+
+from mjxbal.render.cli import main
+
+sys.exit(main())

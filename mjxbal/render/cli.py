@@ -1,0 +1,109 @@
+"""`python -m mjxbal.render --robot NAME --direction DEG [--impulse J] --out clip.mp4`: one
+push of a finished sweep (`--from`, default results/<robot>/sweep.json) replayed by the
+sweep's own compiled code, two controllers side by side, written as MP4 or GIF."""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from typing import Sequence
+
+from mjxbal import command, robots
+
+PROG = "python -m mjxbal.render"
+GL_HINT = ("set MUJOCO_GL=egl (a GPU driver or Mesa's EGL) or MUJOCO_GL=osmesa "
+           "(Mesa's software renderer)")
+
+
+def parser() -> argparse.ArgumentParser:
+    p = command.OneLineParser(prog=PROG, description="A clip of one push: two controllers "
+                              "side by side, the push drawn as an arrow.")
+    p.add_argument("--robot", default="ars",
+                   help=f"one of: {', '.join(robots.with_job('sweep_settings'))} (default ars)")
+    p.add_argument("--direction", type=float, required=True, help="push direction, degrees")
+    p.add_argument("--impulse", type=float, default=None,
+                   help="N·s, on the sweep's grid (default: the largest impulse one "
+                        "controller survives and the other does not)")
+    p.add_argument("--from", dest="sweep", default=None,
+                   help="the sweep.json whose controllers to show (default results/<robot>/)")
+    p.add_argument("--controllers", default="",
+                   help="two of the sweep's controllers, comma-separated (default its first two)")
+    p.add_argument("--learner", type=int, default=1,
+                   help="which learner of a controller trained over seeds (default 1)")
+    p.add_argument("--out", default=None,
+                   help="the clip, .mp4 or .gif (default results/<robot>/push_<dir>_<J>.mp4)")
+    p.add_argument("--fps", type=float, default=25.0, help="frames per second (default 25)")
+    p.add_argument("--frames", type=int, default=0, help="at most this many frames (0: all)")
+    p.add_argument("--size", default="400x320", help="one panel's WIDTHxHEIGHT in px")
+    command.add_console_flags(p)
+    return p
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(x) for x in text.lower().split("x"))
+    except ValueError:
+        raise command.UsageError(f"--size {text!r}: expected WIDTHxHEIGHT, e.g. 400x320") from None
+    if not (16 <= w <= 4096 and 16 <= h <= 4096):
+        raise command.UsageError(f"--size {text!r}: each side must be 16 to 4096 px")
+    return w, h
+
+
+def checked(argv: Sequence[str] | None) -> argparse.Namespace:
+    """The parsed flags, every one checked before MuJoCo or JAX is imported."""
+    args = parser().parse_args(argv)
+    if args.robot not in robots.REGISTRY:
+        raise command.UsageError(robots.unknown(args.robot))
+    info = robots.get(args.robot)
+    if info.sweep_settings is None:
+        raise command.UsageError(info.no_sweep or f"robot {args.robot!r} has no push sweep")
+    if not math.isfinite(args.direction) or (args.impulse is not None and not args.impulse > 0):
+        raise command.UsageError("--direction must be finite and --impulse positive")
+    if args.learner < 1 or args.frames < 0 or not args.fps > 0:
+        raise command.UsageError("--learner must be >= 1, --frames >= 0 and --fps > 0")
+    args.size = _size(args.size)
+    args.sweep = args.sweep or os.path.join("results", args.robot, "sweep.json")
+    if not os.path.isfile(args.sweep):
+        raise command.UsageError(f"no sweep at {args.sweep}: run `python -m mjxbal.sweep "
+                                 f"--robot {args.robot}` first, or pass --from")
+    if args.out is not None:
+        from mjxbal.render.video import FORMATS
+
+        if os.path.splitext(args.out)[1].lower() not in FORMATS:
+            raise command.UsageError(f"--out {args.out!r}: the clip must end in .mp4 or .gif")
+        command.check_writable(os.path.dirname(os.path.abspath(args.out)))
+    return args
+
+
+def gl_problem() -> str:
+    """Why MuJoCo cannot draw here (one line naming MUJOCO_GL), or "" if it can."""
+    if "DISPLAY" not in os.environ and "WAYLAND_DISPLAY" not in os.environ:
+        os.environ.setdefault("MUJOCO_GL", "egl")
+    backend = os.environ.get("MUJOCO_GL", "glfw")
+    try:
+        import mujoco
+
+        context = mujoco.GLContext(16, 16)
+        context.make_current()
+        context.free()
+    except Exception as e:  # noqa: BLE001 - any GL failure gets the same one-line answer
+        reason = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        return f"cannot draw with MUJOCO_GL={backend} ({reason}); {GL_HINT}"
+    return ""
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    try:
+        args = checked(argv)
+    except command.UsageError as e:
+        return command.fail(PROG, str(e))
+    problem = gl_problem()
+    if problem:
+        return command.fail(PROG, problem)
+
+    def job(n_dev: int, log: command.Log) -> str:
+        from mjxbal.render.make import make_clip  # after the checks: this imports JAX
+
+        return make_clip(args, log)
+
+    return command.run_job(PROG, 0, job, args)
