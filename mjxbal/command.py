@@ -13,6 +13,7 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from mjxbal import cluster as cluster_mod
 from mjxbal import console
 from mjxbal import settings as settings_mod
 from mjxbal.console import Log, add_console_flags  # noqa: F401  (re-exported for the CLIs)
@@ -88,17 +89,20 @@ def run_job(prog: str, devices: int, job: Callable[[int, Log], str],
     libraries' messages go to `log_dir`/native.log. A device count JAX cannot give or a
     `Refused` job is one line and exit 2."""
     verbose = bool(getattr(flags, "verbose", False))
-    path = None if verbose else console.default_log_path(log_dir)
+    cluster = cluster_from(flags) if hasattr(flags, "num_processes") else None
+    path = None if verbose else console.default_log_path(log_dir, cluster)
     with console.native_messages_to(path):
         log = console.Console(quiet=bool(getattr(flags, "quiet", False)))
         try:
-            n_dev = start_jax(devices, compile_cache)
+            n_dev = start_jax(devices, compile_cache, cluster)
         except ValueError as e:
             return fail(prog, f"--devices: {e}")
         try:
             result = job(n_dev, log)
         except Refused as e:
             return fail(prog, str(e))
+        # on success only: a process that failed ends at once, its peers' watchdogs see it
+        cluster_mod.stop(cluster)
     print(result)
     return 0
 
@@ -128,14 +132,49 @@ def versions() -> dict[str, str]:
     return out
 
 
-def start_jax(requested_devices: int, compile_cache: bool = True) -> int:
-    """Start JAX for a command line: one CPU device per core, `requested_devices` (0:
-    all) checked against what JAX sees (ValueError with a one-line reason), and the
-    persistent compile cache unless told not to. Returns the device count to use."""
+def add_cluster_flags(parser: argparse.ArgumentParser) -> None:
+    """--coordinator, --num-processes, --process-id, --cluster auto, --peer-timeout
+    (defaults from MJXBAL_COORDINATOR, MJXBAL_NUM_PROCESSES, MJXBAL_PROCESS_ID)."""
+    env = cluster_mod.from_env()
+    parser.add_argument("--coordinator", default=env.coordinator,
+                        help="HOST:PORT of process 0, for a job over several processes")
+    parser.add_argument("--num-processes", type=int, default=env.num_processes,
+                        help="processes in the job (default 1)")
+    parser.add_argument("--process-id", type=int, default=env.process_id,
+                        help="this process's number, 0 .. num-processes - 1")
+    parser.add_argument("--cluster", choices=("flags", "auto"), default="flags",
+                        help="auto: let JAX detect the cluster (Slurm, Open MPI, ...)")
+    parser.add_argument("--peer-timeout", type=float, default=30.0,
+                        help="s a silent peer process is waited for before the job ends")
+
+
+def cluster_from(args: argparse.Namespace) -> cluster_mod.Cluster:
+    """The cluster the flags describe; UsageError when they do not fit together."""
+    found = cluster_mod.Cluster(args.coordinator, args.num_processes, args.process_id,
+                                args.cluster == "auto", args.peer_timeout)
+    problem = found.problem()
+    if problem:
+        raise UsageError(problem)
+    return found
+
+
+def start_jax(requested_devices: int, compile_cache: bool = True,
+              cluster: cluster_mod.Cluster | None = None) -> int:
+    """Start JAX for a command line: join `cluster` if it has several processes, one
+    CPU device per core (shared among the processes of one host), `requested_devices`
+    (0: all, of every process) checked against what JAX sees (ValueError with a one-line
+    reason), and the persistent compile cache unless told not to. Returns the device
+    count to use."""
     from mjxbal import compile_cache as cache
     from mjxbal import devices
 
-    n_dev = devices.start(requested_devices)
+    cores = devices.host_cores()
+    if cluster is not None and cluster.active:
+        share = cluster.num_processes if cluster.local() and not cluster.auto else 1
+        cores = max(1, cores // share)
+        devices.use_cpu_cores(cores)     # before JAX's backend starts in cluster.start
+        cluster_mod.start(cluster)
+    n_dev = devices.start(requested_devices, cores)
     if compile_cache:
         cache.enable()
     return n_dev

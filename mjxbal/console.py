@@ -1,8 +1,8 @@
 """What a command line shows while it works: its own stamped lines, a progress bar per
 long piece of work (rich's, when stderr is a terminal; one plain line per step when it
 is not, e.g. a CI log), nothing but errors under --quiet. The native libraries' own
-messages (XLA's and MuJoCo's C++ logging on file descriptor 2) go to a log file unless
---verbose: a normal run prints only mjxbal's lines.
+messages (XLA's, gloo's and MuJoCo's, written straight to file descriptors 1 and 2) go
+to a log file unless --verbose: a normal run prints only mjxbal's lines.
 
 `Console` is the `log` callable the runner and the studies are handed; a plain function
 (`print`, a list's `append`) works there too, with plain progress lines."""
@@ -115,35 +115,43 @@ def progress(log: Log, what: str, total: int, steps_each: int, start: int = 0) -
     return Lines(log, what, total, steps_each, start)
 
 
-def default_log_path(folder: str | None) -> str:
+def default_log_path(folder: str | None, cluster: Any = None) -> str:
     """Where the native libraries' messages go: `folder`/native.log, or without a folder
-    ~/.cache/mjxbal/native.log."""
+    ~/.cache/mjxbal/native.log (native-<process id>.log in a multi-process job)."""
     folder = folder or os.path.join(os.path.expanduser("~"), ".cache", "mjxbal")
     os.makedirs(folder, exist_ok=True)
-    return os.path.join(folder, "native.log")
+    name = f"native-{cluster.process_id}.log" if cluster is not None and cluster.active \
+        else "native.log"
+    return os.path.join(folder, name)
 
 
 @contextlib.contextmanager
 def native_messages_to(path: str | None) -> Iterator[None]:
-    """Point file descriptor 2 (where XLA and MuJoCo write) at `path` while Python's own
-    `sys.stderr` keeps the terminal; restored after. `path` None: nothing changes."""
+    """Point file descriptors 1 and 2 (where XLA, gloo and MuJoCo write) at `path` while
+    Python's own `sys.stdout` and `sys.stderr` keep the terminal; restored after.
+    `path` None: nothing changes."""
     if path is None:
         yield
         return
-    sys.stderr.flush()
-    terminal = os.dup(2)
     target = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
-    saved = sys.stderr
-    sys.stderr = io.TextIOWrapper(os.fdopen(os.dup(terminal), "wb", buffering=0),
-                                  write_through=True, encoding=saved.encoding or "utf-8",
-                                  errors="backslashreplace")
-    os.dup2(target, 2)
+    kept = []
+    for fd, name in ((1, "stdout"), (2, "stderr")):
+        stream = getattr(sys, name)
+        stream.flush()
+        terminal = os.dup(fd)
+        setattr(sys, name, io.TextIOWrapper(os.fdopen(os.dup(terminal), "wb", buffering=0),
+                                            write_through=True,
+                                            encoding=stream.encoding or "utf-8",
+                                            errors="backslashreplace"))
+        os.dup2(target, fd)
+        kept.append((fd, name, stream, terminal))
     os.close(target)
     try:
         yield
     finally:
-        sys.stderr.flush()
-        sys.stderr.close()
-        sys.stderr = saved
-        os.dup2(terminal, 2)
-        os.close(terminal)
+        for fd, name, stream, terminal in kept:
+            getattr(sys, name).flush()
+            getattr(sys, name).close()
+            setattr(sys, name, stream)
+            os.dup2(terminal, fd)
+            os.close(terminal)

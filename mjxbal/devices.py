@@ -62,9 +62,9 @@ def limit_reason() -> str:
     return "XLA_FLAGS forces that many" if forced_count() else "one CPU device per core"
 
 
-def start(requested: int = 0) -> int:
-    """For the command-line entry points, before any JAX work: one CPU device per core,
-    then check `requested` (0: all) against what JAX sees. Returns the devices to use;
-    raises ValueError with a one-line reason."""
-    use_cpu_cores(host_cores())
+def start(requested: int = 0, cores: int = 0) -> int:
+    """For the command-line entry points, before any JAX work: one CPU device per core
+    (`cores` of them; 0: this host's), then check `requested` (0: all) against what JAX
+    sees. Returns the devices to use; raises ValueError with a one-line reason."""
+    use_cpu_cores(cores or host_cores())
     return resolve(requested)

@@ -167,6 +167,8 @@ def test_killed_sweep_resumes_to_the_same_table(tmp_path, tiny_full):
 
     r = run_sweep(*TINY, *ONE_DEVICE, "--out", str(cut), "--resume", timeout=400)
     assert r.returncode == 0, r.stderr[-2000:]
+    # a warm compile cache: XLA's own messages went to native.log, not the console
+    assert all(ln.startswith("[") for ln in r.stderr.splitlines() if ln.strip()), r.stderr[:2000]
     assert "resumed after train segment 2/3" in r.stderr
     assert "train segment 1/3" not in r.stderr and "train segment 3/3" in r.stderr
     assert rows(cut) == rows(full)
@@ -192,9 +194,9 @@ def test_killed_in_evaluation_resumes_and_damage_is_refused(tmp_path, tiny_full)
     foreign = tmp_path / "foreign"
     shutil.copytree(cut, foreign)
     (foreign / ".checkpoint" / "progress.json").write_text("{not json")
-    for bad in (damaged, foreign):
-        r = run_sweep(*TINY, *ONE_DEVICE, "--out", str(bad), "--resume", timeout=300)
-        lines = [ln for ln in r.stderr.splitlines() if "error:" in ln or "Traceback" in ln]
+    for bad in (damaged, foreign):   # --quiet: the error line is all it prints
+        r = run_sweep(*TINY, *ONE_DEVICE, "--out", str(bad), "--resume", "--quiet", timeout=300)
+        lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
         assert r.returncode == 2 and len(lines) == 1 and "rerun without --resume" in lines[0], \
             r.stderr[-2000:]
 

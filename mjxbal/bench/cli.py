@@ -88,7 +88,12 @@ def checked(argv: Sequence[str] | None) -> tuple[argparse.Namespace, list[int]]:
     """Parsed flags and batch sizes; UsageError on bad input (before JAX is imported)."""
     p = command.OneLineParser(prog=PROG, description=__doc__.split("\n\n")[1])
     p.add_argument("--robot", default="ars", help=f"one of: {', '.join(robots.with_job('has_bench'))}")
-    p.add_argument("--sizes", default="64,256,1024,4096,8192", help="comma-separated batch sizes")
+    p.add_argument("--sizes", default=None,
+                   help="comma-separated batch sizes (default 64,256,1024,4096,8192; "
+                        "with --profile 1024)")
+    p.add_argument("--profile", action="store_true",
+                   help="time each stage of one physics step, MJX against native MuJoCo's "
+                        "own timers (--robot may list several, comma-separated)")
     p.add_argument("--chunk", type=int, default=256, help="envs per vmapped chunk on each device")
     p.add_argument("--devices", type=int, default=0,
                    help="JAX devices for MJX (default 0: all; on a CPU, one per core)")
@@ -98,12 +103,17 @@ def checked(argv: Sequence[str] | None) -> tuple[argparse.Namespace, list[int]]:
     p.add_argument("--plot", default=None, help="draw steps/s against batch size to this PNG")
     command.add_console_flags(p)
     args = p.parse_args(argv)
+    args.sizes = args.sizes or ("1024" if args.profile else "64,256,1024,4096,8192")
     try:
         sizes = [int(x) for x in args.sizes.split(",") if x.strip()]
     except ValueError:
         sizes = []
-    if args.robot not in robots.with_job("has_bench"):
-        raise command.UsageError(robots.unknown(args.robot))
+    args.robots = [r.strip() for r in args.robot.split(",") if r.strip()]
+    for robot in args.robots:
+        if robot not in robots.with_job("has_bench"):
+            raise command.UsageError(robots.unknown(robot))
+    if len(args.robots) != 1 and not args.profile:
+        raise command.UsageError("--robot: one robot, unless --profile")
     if not sizes or min(sizes) < 1 or args.chunk < 1 or args.repeats < 1:
         raise command.UsageError("--sizes must be positive integers, --chunk and --repeats positive")
     problem = settings.device_problem(args.devices)
@@ -131,7 +141,7 @@ def run_bench(args: argparse.Namespace, sizes: list[int], n_dev: int, log: comma
     try:
         for i, batch in enumerate(sizes):
             t0 = time.perf_counter()
-            r = bench_size(args.robot, batch, args.chunk, n_dev, args.repeats)
+            r = bench_size(args.robots[0], batch, args.chunk, n_dev, args.repeats)
             rows.append(r)
             print(f"{r['batch']:>6} {r['mjx_physics_steps_per_s']:>12.0f} "
                   f"{r['native_physics_steps_per_s']:>15.0f} {r['ratio_mjx_over_native']:>10.3f} "
@@ -153,7 +163,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         args, sizes = checked(argv)
     except command.UsageError as e:
         return command.fail(PROG, str(e))
+    job = run_profile if args.profile else run_bench
     # no persistent compile cache here: the compile times are real
-    return command.run_job(PROG, args.devices, lambda n_dev, log: run_bench(args, sizes, n_dev,
-                                                                            log),
+    return command.run_job(PROG, args.devices, lambda n_dev, log: job(args, sizes, n_dev, log),
                            args, compile_cache=False)
+
+
+def run_profile(args: argparse.Namespace, sizes: list[int], n_dev: int, log: command.Log) -> str:
+    """The stage profile of every robot asked for, at every size; printed as it goes."""
+    from mjxbal.bench import profile
+
+    found = []
+    for robot in args.robots:
+        _, env = robots.part(robot, "bench").training_loop(sizes[0], 1, args.chunk, 1)
+        for batch in sizes:
+            log(f"profiling {robot} at {batch} worlds (compiling each stage) ...")
+            found.append(profile.profile(robot, env, batch, control_steps_for(batch)))
+            print(found[-1]["table"] + "\n", flush=True)
+    if args.json:
+        from mjxbal.files import write_json
+        write_json(args.json, {"profiles": found, "versions": command.versions()})
+    return f"profiled {', '.join(args.robots)} at {', '.join(map(str, sizes))} worlds"

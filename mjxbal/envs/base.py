@@ -40,13 +40,14 @@ def uncommitted(tree: Any) -> Any:
 
 
 def put_model(mj_model: mujoco.MjModel) -> mjx.Model:
-    """`mjx.put_model`, uncommitted."""
-    return uncommitted(mjx.put_model(mj_model))
+    """`mjx.put_model`, uncommitted (put on this process's own device first: MJX's
+    default is `jax.devices()[0]`, another process's in a multi-process job)."""
+    return uncommitted(mjx.put_model(mj_model, device=jax.local_devices()[0]))
 
 
 def put_data(mj_model: mujoco.MjModel, mj_data: mujoco.MjData) -> mjx.Data:
-    """`mjx.put_data`, uncommitted."""
-    return uncommitted(mjx.put_data(mj_model, mj_data))
+    """`mjx.put_data`, uncommitted (see `put_model`)."""
+    return uncommitted(mjx.put_data(mj_model, mj_data, device=jax.local_devices()[0]))
 
 
 def load_model(name: str) -> tuple[mujoco.MjModel, mjx.Model]:

@@ -32,6 +32,7 @@ def parser(robot: str) -> argparse.ArgumentParser:
     p.add_argument("robot", help=f"one of: {', '.join(robots.with_job('study_settings'))}")
     p.add_argument("--out", default=None, help="output folder (default results/experiments/ROBOT)")
     command.add_console_flags(p)
+    command.add_cluster_flags(p)
     p.add_argument("--resume", action="store_true",
                    help="continue an interrupted study from the checkpoint in --out")
     command.add_settings_flags(p, robots.get(robot).study_settings)
@@ -44,11 +45,13 @@ def checked(argv: Sequence[str] | None) -> tuple[str, argparse.Namespace, Any]:
     args, settings = command.parse_settings(parser(robot), argv,
                                             robots.get(robot).study_settings,
                                             os.path.join("results", "experiments", robot))
+    command.cluster_from(args)
     return robot, args, settings
 
 
 def run_study(robot: str, settings: Any, args: argparse.Namespace, log: command.Log) -> str:
     """The robot's study through the runner (checkpointed), then its report."""
+    from mjxbal import cluster
     from mjxbal.runner.checkpoint import Checkpoint
     from mjxbal.runner.pieces import Runner
 
@@ -58,6 +61,8 @@ def run_study(robot: str, settings: Any, args: argparse.Namespace, log: command.
                             args.resume)
     result = robots.part(robot, "study").run(settings, Runner(checkpoint, log))
     wall = time.perf_counter() - t0
+    if not cluster.is_writer():
+        return f"this process: done; process 0 wrote {args.out}/"
     report = robots.part(robot, "report")
     payload = report.write(result, args.out, {"wall": round(wall, 1)})
     checkpoint.remove()

@@ -60,10 +60,15 @@ class Checkpoint:
                  resume: bool):
         import orbax.checkpoint as ocp
 
+        # In a multi-process job only process 0 writes; every process reads its own copy
+        # (orbax otherwise waits for all processes at each save and restore).
+        me, self.writer = jax.process_index(), jax.process_index() == 0
+        solo = ocp.options.MultiprocessingOptions(primary_host=me, active_processes={me})
         self.folder = os.path.abspath(folder)
         # as JSON gives it back (tuples become lists), so that a resume compares like with like
         self.stamp = json.loads(json.dumps({"settings": settings, "versions": versions}))
-        self._ckpt = ocp.StandardCheckpointer()
+        self._ckpt = ocp.StandardCheckpointer(multiprocessing_options=solo) \
+            if jax.process_count() > 1 else ocp.StandardCheckpointer()
         self.done: dict[str, Any] = {}
         self.digests: dict[str, str] = {}
         self.dirs: dict[str, str] = {}   # item -> the folder holding its latest save
@@ -78,7 +83,7 @@ class Checkpoint:
             self.done = saved["done"]
             self.digests = saved.get("digests", {})
             self.dirs = saved.get("dirs", {})
-        else:
+        elif self.writer:
             shutil.rmtree(self.folder, ignore_errors=True)
         os.makedirs(self.folder, exist_ok=True)
 
@@ -94,7 +99,11 @@ class Checkpoint:
         Each save goes to a new folder, and progress.json (written atomically) switches
         to it only once it is complete; the previous save is deleted after that. A kill
         at any moment leaves progress.json naming a complete save, so a resume goes on
-        from the last recorded piece."""
+        from the last recorded piece. In a multi-process job only process 0 writes
+        (`tree` must then be whole on it: `cluster.to_host`); the others only count."""
+        if not self.writer:
+            self.done.update(done)
+            return
         leaves = jax.tree.leaves(tree)
         # orbax refuses zero-size arrays (mjx.Data has some); they carry no data anyway
         flat = {f"leaf_{i:04d}": x for i, x in enumerate(leaves) if x.size}
@@ -135,4 +144,5 @@ class Checkpoint:
         return jax.tree.unflatten(treedef, restored)
 
     def remove(self) -> None:
-        shutil.rmtree(self.folder, ignore_errors=True)
+        if self.writer:
+            shutil.rmtree(self.folder, ignore_errors=True)

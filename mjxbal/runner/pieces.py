@@ -14,6 +14,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjxbal.batching import pad_rows
+from mjxbal.cluster import to_host
 from mjxbal.console import progress
 from mjxbal.runner.checkpoint import Checkpoint
 
@@ -78,9 +79,10 @@ class Runner:
         try:
             for i in range(done["pieces"], count):
                 carry, seconds = self._timed(compiled, carry, jnp.int32(i))
-                stop = i + 1 == count or (finished is not None and finished(carry))
-                self._save(name, name, carry, i + 1, stop)
-                shown.tick(seconds, i, note(carry) if note else "")
+                whole = to_host(carry)   # itself, unless other processes hold parts of it
+                stop = i + 1 == count or (finished is not None and finished(whole))
+                self._save(name, name, whole, i + 1, stop)
+                shown.tick(seconds, i, note(whole) if note else "")
                 if stop:
                     break
         finally:
@@ -109,6 +111,7 @@ class Runner:
             try:
                 for b in range(first, len(spans)):
                     out, seconds = self._timed(compiled, shared, *take(*spans[b]))
+                    out = to_host(out)
                     self._save(name, f"{name}_{b}", out, b + 1, b + 1 == len(spans))
                     outputs.append(out)
                     shown.tick(seconds, b)

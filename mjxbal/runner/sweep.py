@@ -15,6 +15,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjxbal.batching import sharded_vmap
+from mjxbal.cluster import to_host
 from mjxbal.runner import grid
 from mjxbal.runner.pieces import Runner
 
@@ -130,4 +131,4 @@ def run(spec: SweepSpec, settings: Any, runner: Runner) -> SweepResult:
                    "episodes survived")
     return SweepResult(directions_deg=dirs, impulses=imps, outcomes=outcomes,
                        trained=trained, compile_s=runner.compile_s, run_s=runner.run_s,
-                       shared=jax.tree.map(np.asarray, shared))
+                       shared=jax.tree.map(np.asarray, to_host(shared)))

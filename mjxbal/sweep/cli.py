@@ -21,6 +21,7 @@ def parser(robot: str) -> argparse.ArgumentParser:
                    help=f"one of: {', '.join(robots.with_job('sweep_settings'))}")
     p.add_argument("--out", default=None, help="output folder (default results/<robot>/)")
     command.add_console_flags(p)
+    command.add_cluster_flags(p)
     p.add_argument("--resume", action="store_true",
                    help="continue an interrupted sweep from the checkpoint in --out")
     command.add_settings_flags(p, robots.get(robot).sweep_settings)
@@ -46,6 +47,7 @@ def checked(argv: Sequence[str] | None) -> tuple[str, argparse.Namespace, Any]:
     args, settings = command.parse_settings(parser(robot), argv,
                                             robots.get(robot).sweep_settings,
                                             os.path.join("results", robot))
+    command.cluster_from(args)
     return robot, args, settings
 
 

@@ -7,7 +7,9 @@ import os
 import time
 from typing import Any
 
-from mjxbal import command, robots
+import jax
+
+from mjxbal import cluster, command, robots
 from mjxbal.runner import report, sweep
 from mjxbal.runner.checkpoint import Checkpoint
 from mjxbal.runner.pieces import Runner
@@ -26,7 +28,9 @@ def run_sweep(robot: str, settings: Any, out_dir: str, resume: bool, log: comman
     columns = spec.columns(result)
     counts = report.episode_counts(result, spec)
     meta = report.meta(result, spec, settings, wall, counts, versions)
-    report.write(out_dir, robot, result, columns, meta)
+    if not cluster.is_writer():
+        return f"process {jax.process_index()}: done; process 0 wrote {out_dir}"
+    report.write(out_dir, robot, result, columns, meta | {"processes": jax.process_count()})
     checkpoint.remove()
     return (report.table(result, columns, spec.note) + "\n"
             f"wall {wall:.1f} s (compile {result.compile_s:.1f} s), {meta['env_steps']} env "

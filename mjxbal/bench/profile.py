@@ -1,0 +1,173 @@
+"""`python -m mjxbal.bench --profile`: where one physics step's time goes, stage by stage.
+
+MJX: each stage of `mjxbal.physics.step` compiled and timed alone, vmapped over the same
+batch of standing worlds on one CPU device, fed the state the stages before it produce
+(so the collision stage sees the stance's contacts, the solver their rows). Native
+MuJoCo: its own per-stage timers (`mjData.timer`, read through a `mjcb_time` callback)
+on one world on one thread, standing under the same PD hold as the speed bench. Both
+in microseconds per world-step, one device against one thread: the ratio per stage is what the
+stage costs MJX against MuJoCo."""
+from __future__ import annotations
+
+import time
+from typing import Any, Callable
+
+import jax
+import mujoco
+from mujoco.mjx._src import collision_driver, constraint, sensor, smooth
+from mujoco.mjx._src import forward as fwd
+from mujoco.mjx._src.types import IntegratorType
+
+from mjxbal import physics
+
+Stage = Callable[[Any, Any], Any]
+
+
+def _kinematics(m, d):
+    return smooth.tendon(m, smooth.camlight(m, smooth.com_pos(m, smooth.kinematics(m, d))))
+
+
+def _inertia(m, d):
+    return smooth.factor_m(m, smooth.tendon_armature(m, smooth.crb(m, d)))
+
+
+def _constraints(m, d):
+    return smooth.transmission(m, constraint.make_constraint(m, d))
+
+
+def _smooth_dynamics(m, d):
+    d = sensor.sensor_vel(m, fwd.fwd_velocity(m, sensor.sensor_pos(m, d)))
+    return fwd.fwd_acceleration(m, fwd.fwd_actuation(m, d))
+
+
+def _solver(m, d):
+    return sensor.sensor_acc(m, physics.solve(m, d)) if d._impl.efc_J.size else \
+        d.replace(qacc=d.qacc_smooth)
+
+
+def _integrator(m, d):
+    return fwd.euler(m, d) if m.opt.integrator == IntegratorType.EULER else fwd.implicit(m, d)
+
+
+# (MJX stage, the native timers that cover the same work)
+STAGES: dict[str, tuple[Stage, tuple[str, ...]]] = {
+    "kinematics": (_kinematics, ("POS_KINEMATICS",)),
+    "inertia + factor": (_inertia, ("POS_INERTIA",)),
+    "collision": (collision_driver.collision, ("POS_COLLISION",)),
+    "constraint build": (_constraints, ("POS_MAKE", "POS_PROJECT")),
+    "velocity, actuation, smooth acc": (_smooth_dynamics, ("VELOCITY", "ACTUATION")),
+    "solver": (_solver, ("CONSTRAINT",)),
+    "integrator": (_integrator, ("ADVANCE",)),
+}
+
+
+def _best_time(fn: Callable[[], Any], repeats: int) -> float:
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        jax.block_until_ready(fn())
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def standing_batch(env: Any, batch: int, settle_steps: int = 10) -> Any:
+    """`batch` worlds of `env` after `settle_steps` control steps of action 0 from its
+    default task's start (standing, contacts made), as batched mjx Data."""
+    task = env.default_task()
+    keys = jax.random.split(jax.random.PRNGKey(0), batch)
+
+    def settle(key):
+        s = env.reset(key, task)
+        s = jax.lax.fori_loop(0, settle_steps, lambda _, s: env.step(s, 0, task), s)
+        return s.data
+
+    return jax.jit(jax.vmap(settle))(keys)
+
+
+def mjx_stages(env: Any, batch: int, repeats: int = 5) -> dict[str, float]:
+    """Microseconds per world-step of each MJX stage (and the whole step, "step"),
+    vmapped over `batch` worlds on the default device; each compiled and timed alone."""
+    m, d = env.model, standing_batch(env, batch)
+    out = {}
+    for name, (stage, _) in STAGES.items():
+        run = jax.jit(jax.vmap(lambda d, stage=stage: stage(m, d)))
+        nxt = jax.block_until_ready(run(d))
+        out[name] = _best_time(lambda run=run, d=d: run(d), repeats) / batch * 1e6
+        d = nxt
+    whole = jax.jit(jax.vmap(lambda d: physics.step(m, d)))
+    jax.block_until_ready(whole(d))
+    out["step"] = _best_time(lambda: whole(d), repeats) / batch * 1e6
+    out["env step / substeps"] = _env_step(env, batch, repeats)
+    return out
+
+
+def _env_step(env: Any, batch: int, repeats: int) -> float:
+    """Microseconds per physics step of the env's whole control step (its substeps,
+    push, controller, features and reward), vmapped over `batch` worlds."""
+    task = env.default_task()
+    keys = jax.random.split(jax.random.PRNGKey(0), batch)
+    states = jax.jit(jax.vmap(lambda k: env.reset(k, task)))(keys)
+    run = jax.jit(jax.vmap(lambda s: env.step(s, 0, task)))
+    jax.block_until_ready(run(states))
+    return _best_time(lambda: run(states), repeats) / (batch * env.n_substeps) * 1e6
+
+
+def native_stages(model: mujoco.MjModel, n_control: int, n_substeps: int) -> dict[str, float]:
+    """Microseconds per step of each stage by MuJoCo's own timers, one world, one
+    thread, under the speed bench's PD hold; "step" is the step timed without the
+    timers' callback (which costs a few microseconds per step itself)."""
+    from mjxbal.bench.native import pd_hold
+
+    data = mujoco.MjData(model)
+    hold = pd_hold(model)
+
+    def run() -> float:
+        mujoco.mj_resetData(model, data)
+        t0 = time.perf_counter()
+        for _ in range(n_control):
+            data.ctrl[:] = hold(data.qpos[None], data.qvel[None])[0]
+            mujoco.mj_step(model, data, nstep=n_substeps)
+        return time.perf_counter() - t0
+
+    plain = run()
+    old = mujoco.get_mjcb_time()
+    mujoco.set_mjcb_time(time.perf_counter)
+    try:
+        run()
+    finally:
+        mujoco.set_mjcb_time(old)
+    steps = n_control * n_substeps
+    timer = lambda n: data.timer[int(getattr(mujoco.mjtTimer, "mjTIMER_" + n))].duration  # noqa: E731
+    out = {name: sum(timer(t) for t in timers) / steps * 1e6
+           for name, (_, timers) in STAGES.items()}
+    out["step"] = plain / steps * 1e6
+    return out
+
+
+def table(robot: str, batch: int, mjx: dict[str, float], native: dict[str, float]) -> str:
+    """The profile as printed: per stage MJX and native µs per world-step, their ratio
+    and the stage's share of the MJX step."""
+    lines = [f"{robot}: one physics step by stage, µs per world-step "
+             f"(MJX: one CPU device, vmapped over {batch} worlds; native: one world on one "
+             "thread, its own timers)",
+             f"{'stage':<34}{'MJX':>9}{'native':>9}{'MJX/native':>11}{'MJX share':>10}"]
+    stages_total = sum(mjx[k] for k in STAGES)
+    for name in STAGES:
+        lines.append(f"{name:<34}{mjx[name]:>9.2f}{native[name]:>9.2f}"
+                     f"{mjx[name] / max(native[name], 1e-9):>11.1f}{mjx[name] / stages_total:>10.0%}")
+    lines.append(f"{'(stages alone, summed)':<34}{stages_total:>9.2f}"
+                 f"{sum(native[k] for k in STAGES):>9.2f}")
+    lines.append(f"{'whole step, one program':<34}{mjx['step']:>9.2f}{native['step']:>9.2f}"
+                 f"{mjx['step'] / max(native['step'], 1e-9):>11.1f}")
+    lines.append(f"{'env step / substeps':<34}{mjx['env step / substeps']:>9.2f}")
+    return "\n".join(lines)
+
+
+def profile(robot: str, env: Any, batch: int, n_control: int) -> dict[str, Any]:
+    """Both profiles of `robot`'s env at `batch`, as a JSON-ready dict with the table."""
+    mjx = mjx_stages(env, batch)
+    native = native_stages(env.mj_model, n_control, env.n_substeps)
+    return {"robot": robot, "batch": batch, "mjx_us": {k: round(v, 3) for k, v in mjx.items()},
+            "native_us": {k: round(v, 3) for k, v in native.items()},
+            "table": table(robot, batch, mjx, native)}
+
