@@ -64,6 +64,19 @@ def tree_where(cond: jax.Array, a: Any, b: Any) -> Any:
     return jax.tree.map(pick, a, b)
 
 
+def tied(tree: Any, probe: Any) -> Any:
+    """`tree`, value for value, but every leaf made to depend on every leaf of `probe`
+    (through a select whose condition is always false). Under `vmap`, a scan whose carry
+    starts partly unbatched (a zero return, a step counter, a state all worlds share)
+    and turns batched after one step is batched twice over to find its fixpoint, and
+    nested scans and vmaps multiply that: tying the initial carry to everything it will
+    depend on makes it batched from the start, and tracing the sweep's rollout several
+    times faster. Costs a few scalar operations once per call."""
+    total = sum(jnp.sum(jnp.asarray(x).astype(jnp.float32)) for x in jax.tree.leaves(probe))
+    never = jnp.isnan(total) & ~jnp.isnan(total)
+    return jax.tree.map(lambda x: jnp.where(never, x, x), tree)
+
+
 def _mesh(n_dev: int) -> Any:
     """The first `n_dev` devices as a 1-D mesh whose axis, "rows", splits the batch."""
     from jax.sharding import Mesh

@@ -9,6 +9,7 @@ process's peak memory so far. Timings live here, never in tests.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import time
 from typing import Sequence
@@ -36,8 +37,10 @@ def control_steps_for(batch: int) -> int:
     return max(5, min(50, 40_000 // batch))
 
 
-def bench_size(robot: str, batch: int, chunk: int, devices: int, repeats: int = 2) -> dict:
-    """MJX (the robot's training loop) against native MuJoCo at one batch size."""
+def bench_size(robot: str, batch: int, chunk: int, devices: int, repeats: int = 2,
+               native_too: bool = True) -> dict:
+    """MJX (the robot's training loop) against native MuJoCo at one batch size
+    (`native_too` False: MJX alone, native's figures 0)."""
     import jax
 
     from mjxbal.bench import native
@@ -49,6 +52,11 @@ def bench_size(robot: str, batch: int, chunk: int, devices: int, repeats: int = 
     compiled = jax.jit(train).lower(key).compile()
     compile_s = time.perf_counter() - t0
     jax.block_until_ready(compiled(key))  # warm the buffers
+    if not native_too:
+        best = min(_timed_call(compiled, 1 + r) for r in range(repeats))
+        rate = batch * n_control * env.n_substeps / best
+        return {"batch": batch, "mjx_physics_steps_per_s": round(rate, 1),
+                "compile_s": round(compile_s, 2), "mjx_devices": devices}
     # The two engines take turns, `repeats` times, and each keeps its best time: on a
     # shared machine a slow spell then hits both, not one, and the ratio stays honest.
     physics = batch * n_control * env.n_substeps
@@ -67,6 +75,14 @@ def bench_size(robot: str, batch: int, chunk: int, devices: int, repeats: int = 
             "ratio_mjx_over_native": round(mjx_rate / native_rate, 4),
             "compile_s": round(compile_s, 2), "peak_rss_mib": round(peak_rss_mib(), 1),
             "native_threads": native.threads(), "mjx_devices": devices, "repeats": repeats}
+
+
+def _timed_call(compiled, seed: int) -> float:
+    import jax
+
+    t0 = time.perf_counter()
+    jax.block_until_ready(compiled(jax.random.PRNGKey(seed)))
+    return time.perf_counter() - t0
 
 
 def plot(path: str, robot: str, rows: list[dict]) -> None:
@@ -99,9 +115,14 @@ def checked(argv: Sequence[str] | None) -> tuple[argparse.Namespace, list[int]]:
                    help="JAX devices for MJX (default 0: all; on a CPU, one per core)")
     p.add_argument("--repeats", type=int, default=2,
                    help="timed runs per engine, taken in turns; the best of each is kept")
+    p.add_argument("--processes", type=int, default=1,
+                   help="N > 1: MJX alone on 1 process x 1 device, 1 process x N devices and "
+                        "N processes x 1 device (jax.distributed on localhost), side by side")
     p.add_argument("--json", default=None, help="write the figures to this JSON file")
     p.add_argument("--plot", default=None, help="draw steps/s against batch size to this PNG")
+    p.add_argument("--mjx-only", action="store_true", help=argparse.SUPPRESS)
     command.add_console_flags(p)
+    command.add_cluster_flags(p)
     args = p.parse_args(argv)
     args.sizes = args.sizes or ("1024" if args.profile else "64,256,1024,4096,8192")
     try:
@@ -114,8 +135,10 @@ def checked(argv: Sequence[str] | None) -> tuple[argparse.Namespace, list[int]]:
             raise command.UsageError(robots.unknown(robot))
     if len(args.robots) != 1 and not args.profile:
         raise command.UsageError("--robot: one robot, unless --profile")
-    if not sizes or min(sizes) < 1 or args.chunk < 1 or args.repeats < 1:
-        raise command.UsageError("--sizes must be positive integers, --chunk and --repeats positive")
+    if not sizes or min(sizes) < 1 or args.chunk < 1 or args.repeats < 1 or args.processes < 1:
+        raise command.UsageError("--sizes must be positive integers, --chunk, --repeats and "
+                                 "--processes positive")
+    command.cluster_from(args)
     problem = settings.device_problem(args.devices)
     if problem:
         raise command.UsageError(problem)
@@ -136,6 +159,13 @@ def run_bench(args: argparse.Namespace, sizes: list[int], n_dev: int, log: comma
           f"{native.threads()} threads", flush=True)
     print(f"{'batch':>6} {'MJX steps/s':>12} {'native steps/s':>15} {'MJX/native':>10} "
           f"{'compile s':>9} {'peak MiB':>9}   (physics steps; robot {args.robot})", flush=True)
+    if args.mjx_only:   # one process of `--processes`: MJX alone, figures to --json
+        rows = [bench_size(args.robots[0], b, args.chunk, n_dev, args.repeats, False)
+                for b in sizes]
+        if args.json and jax.process_index() == 0:
+            from mjxbal.files import write_json
+            write_json(args.json, {"rows": rows})
+        return f"process {jax.process_index()}: done"
     rows = []
     shown = progress(log, "batch size", len(sizes), 0)
     try:
@@ -163,7 +193,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args, sizes = checked(argv)
     except command.UsageError as e:
         return command.fail(PROG, str(e))
-    job = run_profile if args.profile else run_bench
+    job = run_profile if args.profile else run_processes if args.processes > 1 else run_bench
     # no persistent compile cache here: the compile times are real
     return command.run_job(PROG, args.devices, lambda n_dev, log: job(args, sizes, n_dev, log),
                            args, compile_cache=False)
@@ -184,3 +214,59 @@ def run_profile(args: argparse.Namespace, sizes: list[int], n_dev: int, log: com
         from mjxbal.files import write_json
         write_json(args.json, {"profiles": found, "versions": command.versions()})
     return f"profiled {', '.join(args.robots)} at {', '.join(map(str, sizes))} worlds"
+
+
+def _cluster_rates(args: argparse.Namespace, sizes: list[int], folder: str) -> list[dict]:
+    """MJX steps/s of `args.processes` processes of one device each on this host."""
+    import socket
+    import subprocess
+    import sys
+
+    with socket.socket() as sock:
+        sock.bind(("localhost", 0))
+        port = sock.getsockname()[1]
+    out = os.path.join(folder, "cluster.json")
+    base = [sys.executable, "-m", "mjxbal.bench", "--robot", args.robots[0], "--sizes",
+            ",".join(map(str, sizes)), "--chunk", str(args.chunk), "--repeats",
+            str(args.repeats), "--mjx-only", "--json", out, "--coordinator",
+            f"localhost:{port}", "--num-processes", str(args.processes)]
+    procs = [subprocess.Popen(base + ["--process-id", str(i)], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.PIPE, text=True)
+             for i in range(args.processes)]
+    errors = [p.communicate()[1] for p in procs]
+    if any(p.returncode for p in procs):
+        last = [e.strip().splitlines()[-1] for e in errors if e.strip()]
+        raise command.Refused(f"the {args.processes}-process run failed: {last[:1]}")
+    with open(out) as f:
+        return json.load(f)["rows"]
+
+
+def run_processes(args: argparse.Namespace, sizes: list[int], n_dev: int,
+                  log: command.Log) -> str:
+    """MJX alone per size: 1 process x 1 device, 1 process x N devices, N processes x 1
+    device (N = --processes), run one after the other on this host."""
+    import tempfile
+
+    n = args.processes
+    if n_dev < n:
+        raise command.Refused(f"--processes {n}: this host gives {n_dev} device(s) to compare with")
+    log(f"MJX alone: 1 process x 1 device, 1 x {n} devices, then {n} processes x 1 device")
+    one = [bench_size(args.robots[0], b, args.chunk, 1, args.repeats, False) for b in sizes]
+    many = [bench_size(args.robots[0], b, args.chunk, n, args.repeats, False) for b in sizes]
+    with tempfile.TemporaryDirectory() as folder:
+        procs = _cluster_rates(args, sizes, folder)
+    lines = [f"{'batch':>6} {'1x1 steps/s':>12} {f'1x{n} dev':>10} {f'{n} proc':>10} "
+             f"{'dev/1':>6} {'proc/1':>7}   (MJX physics steps/s; robot {args.robots[0]})"]
+    rows = []
+    for a, b, c in zip(one, many, procs, strict=True):
+        r1, rd, rp = (x["mjx_physics_steps_per_s"] for x in (a, b, c))
+        rows.append({"batch": a["batch"], "one_device": r1, f"devices_{n}": rd,
+                     f"processes_{n}": rp, "speedup_devices": round(rd / r1, 3),
+                     "speedup_processes": round(rp / r1, 3)})
+        lines.append(f"{a['batch']:>6} {r1:>12.0f} {rd:>10.0f} {rp:>10.0f} {rd / r1:>6.2f} "
+                     f"{rp / r1:>7.2f}")
+    if args.json:
+        from mjxbal.files import write_json
+        write_json(args.json, {"robot": args.robots[0], "processes": n, "rows": rows,
+                               "versions": command.versions()})
+    return "\n".join(lines)

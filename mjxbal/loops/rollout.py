@@ -18,7 +18,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from mjxbal.batching import tree_where
+from mjxbal.batching import tied, tree_where
 
 
 def _no_memory(obs: jax.Array) -> tuple:
@@ -109,7 +109,9 @@ def rollout(env: Any, policy: Policy, key: jax.Array, task: Any, num_steps: int,
         seen = (s.obs, action, live.astype(jnp.float32)) if keep_steps else None
         return (nxt, new_memory, ret), (seen, record(s) if record else None)
 
-    carry = (start, policy.init(start.obs), jnp.zeros((), jnp.float32))
+    memory = policy.init(start.obs)
+    first_action, _ = policy.act(memory, start.obs, k_policy)
+    carry = tied((start, memory, jnp.zeros((), jnp.float32)), (start, task, key, first_action))
     (final, _, ret), (seen, frames) = jax.lax.scan(body, carry,
                                                    jnp.arange(num_steps, dtype=jnp.int32))
     ended = final.done > 0

@@ -37,12 +37,21 @@ class Runner:
         self.log = log
         self.compile_s = 0.0
         self.run_s = 0.0
+        self.programs: dict[str, dict[str, float]] = {}   # what -> seconds by phase
 
-    def compile(self, fn: Callable[..., Any], *args: Any) -> Any:
-        """`jax.jit(fn)` lowered and compiled for `args`, timed."""
+    def compile(self, fn: Callable[..., Any], *args: Any, what: str = "program") -> Any:
+        """`jax.jit(fn)` traced, lowered and compiled for `args`, each phase timed (in
+        `programs[what]`; XLA's compile is the part the persistent cache can skip)."""
         t0 = time.perf_counter()
-        compiled = jax.jit(fn).lower(*args).compile()
-        self.compile_s += time.perf_counter() - t0
+        traced = jax.jit(fn).trace(*args)
+        t1 = time.perf_counter()
+        lowered = traced.lower()
+        t2 = time.perf_counter()
+        compiled = lowered.compile()
+        t3 = time.perf_counter()
+        self.compile_s += t3 - t0
+        self.programs[what] = {"trace_s": round(t1 - t0, 2), "lower_s": round(t2 - t1, 2),
+                               "compile_s": round(t3 - t2, 2)}
         return compiled
 
     def _done(self, name: str) -> dict[str, Any]:
@@ -74,7 +83,7 @@ class Runner:
         if done["finished"]:
             return carry
         self.log(f"compiling {what} ...")
-        compiled = self.compile(segment, carry, jnp.int32(0))
+        compiled = self.compile(segment, carry, jnp.int32(0), what=what)
         shown = progress(self.log, what, count, steps_each, done["pieces"])
         try:
             for i in range(done["pieces"], count):
@@ -106,7 +115,7 @@ class Runner:
             self.log(f"resumed after {what} {first}/{len(spans)}")
         if first < len(spans):
             self.log(f"compiling {what}s ({len(spans)} of {size} rows) ...")
-            compiled = self.compile(fn, shared, *take(*spans[0]))
+            compiled = self.compile(fn, shared, *take(*spans[0]), what=what)
             shown = progress(self.log, what, len(spans), steps_each * size, first)
             try:
                 for b in range(first, len(spans)):

@@ -37,6 +37,7 @@ def meta(result: SweepResult, spec: SweepSpec, settings: Any, wall_s: float,
     run_s = max(result.run_s, 1e-9)
     return (dataclasses.asdict(settings) | {
         "wall_time_s": round(wall_s, 2), "compile_s": round(result.compile_s, 2),
+        "compile_s_by_program": result.programs,
         "run_s": round(result.run_s, 2), "env_steps": env_steps,
         "physics_steps": physics_steps,
         "env_steps_per_s": round(env_steps / run_s, 1),

@@ -32,6 +32,7 @@ class SweepResult:
     compile_s: float
     run_s: float
     shared: Any = None           # what the training made (the learned controllers)
+    programs: dict[str, Any] = dataclasses.field(default_factory=dict)  # compile phases
 
     def survived(self, controller: str) -> np.ndarray:
         return np.asarray(self.outcomes[controller].survived)
@@ -131,4 +132,5 @@ def run(spec: SweepSpec, settings: Any, runner: Runner) -> SweepResult:
                    "episodes survived")
     return SweepResult(directions_deg=dirs, impulses=imps, outcomes=outcomes,
                        trained=trained, compile_s=runner.compile_s, run_s=runner.run_s,
-                       shared=jax.tree.map(np.asarray, to_host(shared)))
+                       shared=jax.tree.map(np.asarray, to_host(shared)),
+                       programs=dict(runner.programs))
