@@ -77,6 +77,16 @@ def test_mp4_is_written_and_reads_back(models, tmp_path):
     assert not [f for f in os.listdir(tmp_path) if f.startswith(".tmp-")]
 
 
+def test_the_clip_shows_the_threshold_push():
+    """Without --impulse: the better controller's last impulse before its first fall,
+    where the other falls; a non-monotone late survival is not taken for it."""
+    from mjxbal.render.episode import _threshold_cell
+    base, learned = np.array([1, 1, 0, 0, 0, 1]), np.array([1, 1, 1, 0, 0, 0])
+    assert _threshold_cell(base, learned) == 2
+    assert _threshold_cell(np.ones(4, bool), np.ones(4, bool)) is None
+    assert _threshold_cell(np.array([1, 0, 0, 1]), np.array([1, 0, 0, 0])) == 3
+
+
 def run_render(*args, env=None):
     return subprocess.run([sys.executable, "-m", "mjxbal.render", *args], capture_output=True,
                           text=True, timeout=120, env={**os.environ, **(env or {})})

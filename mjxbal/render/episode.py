@@ -93,10 +93,23 @@ def survived(sweep: Sweep, name: str, learner: int) -> np.ndarray:
     return (found[..., learner] if found.ndim == 3 else found) > 0.5
 
 
+def _threshold_cell(a: np.ndarray, b: np.ndarray) -> int | None:
+    """The impulse index to show for survival rows `a`, `b` (one direction): the better
+    controller's largest impulse before its first failure, where the other fails; else
+    the largest impulse where the two differ (a non-monotone response); None if never."""
+    last_ok = [int(np.argmin(x)) - 1 if not x.all() else len(x) - 1 for x in (a, b)]
+    best = max(last_ok)
+    if best >= 0 and a[best] != b[best]:
+        return best
+    differ = np.flatnonzero(a != b)
+    return int(differ[-1]) if differ.size else None
+
+
 def cell(sweep: Sweep, direction: float, impulse: float | None, names: tuple[str, str],
          learner: int) -> tuple[int, float]:
     """(row, impulse) of the sweep's cell at `direction`: at `impulse`, or without it the
-    largest impulse one controller survived and the other did not. Refused off the grid."""
+    largest impulse one controller survived (before its first fall) and the other did
+    not. Refused off the grid."""
     s = sweep.saved
     d = np.flatnonzero(np.isclose(s.directions_deg, direction % 360.0))
     if not d.size:
@@ -104,12 +117,10 @@ def cell(sweep: Sweep, direction: float, impulse: float | None, names: tuple[str
         raise command.Refused(f"--direction {direction:g} is not one of the sweep's: {grid_deg}")
     d = int(d[0])
     if impulse is None:
-        a, b = (survived(sweep, n, learner)[d] for n in names)
-        differ = np.flatnonzero(a != b)
-        if not differ.size:
+        j = _threshold_cell(*(survived(sweep, n, learner)[d] for n in names))
+        if j is None:
             raise command.Refused(f"{names[0]} and {names[1]} survive the same pushes at "
                                   f"{direction:g}°: pass --impulse")
-        j = int(differ[-1])
     else:
         found = np.flatnonzero(np.isclose(s.impulses, impulse))
         if not found.size:

@@ -9,6 +9,8 @@ from typing import Sequence
 
 import numpy as np
 
+from mjxbal.files import readable
+
 FORMATS = (".mp4", ".gif")
 
 
@@ -33,6 +35,7 @@ def write(path: str, frames: Sequence[np.ndarray], fps: float) -> None:
                 warnings.filterwarnings("ignore", "os.fork", RuntimeWarning)
                 imageio.mimwrite(tmp, list(frames), fps=fps, codec="libx264", quality=7,
                                  macro_block_size=8)
+        readable(tmp)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):

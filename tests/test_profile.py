@@ -1,0 +1,36 @@
+"""The bench's stage profile: its stages, run one after the other, are the physics step
+(so the per-stage times cover the whole step and nothing twice), and native MuJoCo's own
+timers are read for every stage."""
+import jax
+import numpy as np
+import pytest
+
+from mjxbal import physics
+from mjxbal.bench import profile
+
+
+@pytest.fixture(scope="module")
+def standing(ars_env):
+    return ars_env, profile.standing_batch(ars_env, 2, settle_steps=2)
+
+
+@pytest.mark.slow  # op by op (no compile to share): about a minute
+@pytest.mark.timeout(300)
+def test_the_stages_in_turn_are_the_step(standing):
+    env, batch = standing
+    d = jax.tree.map(lambda x: x[0], batch)
+    staged = d
+    with jax.disable_jit():
+        for stage, _ in profile.STAGES.values():
+            staged = stage(env.model, staged)
+        whole = physics.step(env.model, d)
+    np.testing.assert_allclose(np.asarray(staged.qpos), np.asarray(whole.qpos), atol=1e-6)
+    np.testing.assert_allclose(np.asarray(staged.qvel), np.asarray(whole.qvel), atol=1e-5)
+    assert float(np.abs(np.asarray(whole.qvel) - np.asarray(d.qvel)).max()) > 0, "it moved"
+
+
+def test_native_timers_cover_every_stage(ars_env):
+    found = profile.native_stages(ars_env.mj_model, 5, ars_env.n_substeps)
+    assert set(found) == set(profile.STAGES) | {"step"}
+    assert all(v > 0 for v in found.values()), found
+    assert sum(found[k] for k in profile.STAGES) < 3 * found["step"]
