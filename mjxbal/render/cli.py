@@ -28,8 +28,9 @@ def parser() -> argparse.ArgumentParser:
                    help="the sweep.json whose controllers to show (default results/<robot>/)")
     p.add_argument("--controllers", default="",
                    help="two of the sweep's controllers, comma-separated (default its first two)")
-    p.add_argument("--learner", type=int, default=1,
-                   help="which learner of a controller trained over seeds (default 1)")
+    p.add_argument("--learner", type=int, default=None,
+                   help="which learner of a controller trained over seeds (default: the "
+                        "first whose outcomes differ from the other controller's there)")
     p.add_argument("--out", default=None,
                    help="the clip, .mp4 or .gif (default results/<robot>/push_<dir>_<J>.mp4)")
     p.add_argument("--fps", type=float, default=25.0, help="frames per second (default 25)")
@@ -59,7 +60,7 @@ def checked(argv: Sequence[str] | None) -> argparse.Namespace:
         raise command.UsageError(info.no_sweep or f"robot {args.robot!r} has no push sweep")
     if not math.isfinite(args.direction) or (args.impulse is not None and not args.impulse > 0):
         raise command.UsageError("--direction must be finite and --impulse positive")
-    if args.learner < 1 or args.frames < 0 or not args.fps > 0:
+    if (args.learner is not None and args.learner < 1) or args.frames < 0 or not args.fps > 0:
         raise command.UsageError("--learner must be >= 1, --frames >= 0 and --fps > 0")
     args.size = _size(args.size)
     args.sweep = args.sweep or os.path.join("results", args.robot, "sweep.json")

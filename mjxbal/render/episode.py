@@ -131,6 +131,21 @@ def cell(sweep: Sweep, direction: float, impulse: float | None, names: tuple[str
     return d * len(s.impulses) + j, float(s.impulses[j])
 
 
+def first_differing(sweep: Sweep, names: tuple[str, str], direction: float,
+                    impulse: float | None, count: int) -> int:
+    """The first learner (0-based) for which `cell` finds a push the two controllers
+    end differently (at `impulse`, if given); learner 0 if none does."""
+    for learner in range(count):
+        try:
+            row, _ = cell(sweep, direction, impulse, names, learner)
+        except command.Refused:
+            continue
+        if impulse is None or len({bool(survived(sweep, n, learner).ravel()[row])
+                                   for n in names}) == 2:
+            return learner
+    return 0
+
+
 def replay(sweep: Sweep, row: int, names: tuple[str, str], learner: int) -> list[Episode]:
     """The two controllers `names` on the sweep's cell `row` (its push, key and index);
     a controller with a learner axis shows learner `learner`."""

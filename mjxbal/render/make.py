@@ -22,9 +22,10 @@ def make_clip(args: argparse.Namespace, log: command.Log) -> str:
     sweep = episode.load(args.robot, args.sweep)
     names = _names(sweep, args.controllers)
     count = max(episode.learners(sweep, n) for n in names)
-    if args.learner > count:
+    if args.learner is not None and args.learner > count:
         raise command.Refused(f"--learner {args.learner}: the sweep trained {count}")
-    learner = args.learner - 1
+    learner = (args.learner - 1 if args.learner is not None
+               else episode.first_differing(sweep, names, args.direction, args.impulse, count))
     row, impulse = episode.cell(sweep, args.direction, args.impulse, names, learner)
     direction = float(args.direction) % 360.0
     out = args.out or os.path.join(os.path.dirname(args.sweep),

@@ -96,7 +96,7 @@ class Runner:
                     break
         finally:
             shown.close()
-        return carry
+        return to_host(carry)   # whole on every process, for what the caller reads
 
     def blocks(self, name: str, what: str, fn: Callable[..., Any], shared: Any,
                rows: tuple[Any, ...], block_size: int, steps_each: int) -> Any:
