@@ -72,7 +72,13 @@ def tied(tree: Any, probe: Any) -> Any:
     nested scans and vmaps multiply that: tying the initial carry to everything it will
     depend on makes it batched from the start, and tracing the sweep's rollout several
     times faster. Costs a few scalar operations once per call."""
-    total = sum(jnp.sum(jnp.asarray(x).astype(jnp.float32)) for x in jax.tree.leaves(probe))
+    def number(x: Any) -> jax.Array:
+        x = jnp.asarray(x)
+        if jnp.issubdtype(x.dtype, jax.dtypes.prng_key):   # a typed key: its raw bits
+            x = jax.random.key_data(x)
+        return jnp.sum(x.astype(jnp.float32))
+
+    total = sum(number(x) for x in jax.tree.leaves(probe))
     never = jnp.isnan(total) & ~jnp.isnan(total)
     return jax.tree.map(lambda x: jnp.where(never, x, x), tree)
 

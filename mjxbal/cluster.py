@@ -92,6 +92,25 @@ def stop(cluster: Cluster | None) -> None:
     jax.distributed.shutdown()
 
 
+_BARRIERS = [0]
+
+
+def barrier(what: str, timeout_s: float = 3600.0) -> None:
+    """Wait until every process gets here (on the coordinator, not over gloo). Put after
+    each compile: a process that compiles slower (a cold cache, a busy host) would
+    otherwise keep the others waiting in their first collective, whose set-up gives up
+    after 30 s. Nothing in a single-process job."""
+    import jax
+
+    if jax.process_count() == 1:
+        return
+    from jax._src import distributed
+
+    _BARRIERS[0] += 1
+    distributed.global_state.client.wait_at_barrier(f"mjxbal/{_BARRIERS[0]}/{what}",
+                                                    int(timeout_s * 1000))
+
+
 def process_count() -> int:
     import jax
 

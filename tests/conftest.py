@@ -5,7 +5,11 @@ import tempfile
 
 import pytest
 
-from mjxbal import compile_cache
+# Headless drawing for the clip tests: MuJoCo picks its GL back end when it is first
+# imported, which collection does before any test module could set it.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from mjxbal import compile_cache  # noqa: E402
 
 # One persistent XLA compilation cache for this test session, shared with the sweep
 # subprocesses, so that a program compiled once is not compiled again.

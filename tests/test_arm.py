@@ -140,6 +140,8 @@ def test_arm_has_no_sweep_and_bad_experiment_input(python):
         assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
 
 
+@pytest.mark.slow  # ~100 s of compiling both parts; the pieces are tested above, and the
+# experiments command line end to end by the nao study's tiny run (test_nao_sweep.py)
 @pytest.mark.timeout(480)
 def test_tiny_arm_experiments_end_to_end(tmp_path, python):
     """Both parts, tiny: hammering runs, demonstrations, the model's fit, the controllers."""

@@ -68,14 +68,14 @@ def test_two_processes_give_the_two_device_table(two_processes, tmp_path):
 
 @pytest.mark.timeout(300)
 def test_a_killed_peer_ends_the_run_with_one_line(two_processes, tmp_path):
-    """Process 1 is killed while training: process 0 ends within its --peer-timeout (and
-    a margin), with exit code 3 and one error line, rather than waiting for ever."""
+    """Process 1 is killed while compiling: process 0 ends within its --peer-timeout
+    (and a margin), with exit code 3 and one error line, rather than waiting for ever."""
     port = free_port()
     peer = start(tmp_path / "cut", port, 1, "--peer-timeout", "5")
     lead = start(tmp_path / "cut", port, 0, "--peer-timeout", "5")
     try:
         for line in peer.stderr:
-            if "train segment 1/" in line:
+            if "compiling train segment" in line:
                 peer.kill()
                 break
         killed = time.monotonic()

@@ -8,11 +8,9 @@ import sys
 import numpy as np
 import pytest
 
-os.environ.setdefault("MUJOCO_GL", "egl")
-
-from mjxbal import envs  # noqa: E402
-from mjxbal.render import frames, video  # noqa: E402
-from mjxbal.render.episode import Episode  # noqa: E402
+from mjxbal import envs  # MUJOCO_GL=egl: conftest.py
+from mjxbal.render import frames, video
+from mjxbal.render.episode import Episode
 
 ROBOTS = ("ars", "nao", "arm", "darwin", "hoap2")
 N = 10

@@ -5,8 +5,11 @@ from __future__ import annotations
 import argparse
 import os
 
+import mujoco
+
 from mjxbal import command
 from mjxbal.render import episode, frames, video
+from mjxbal.render.cli import GL_HINT
 
 
 def _names(sweep: episode.Sweep, asked: str) -> tuple[str, str]:
@@ -42,8 +45,11 @@ def make_clip(args: argparse.Namespace, log: command.Log) -> str:
     title = f"{args.robot}: a push of {impulse:g} N·s toward {direction:g}° (0° = forward)"
     log(f"drawing {'up to ' + str(args.frames) + ' frames' if args.frames else 'the clip'} "
         f"at {args.fps:g} fps ...")
-    shots = frames.clip(sweep.spec.mj_model, episodes, direction, title, args.fps, args.size,
-                        args.frames)
+    try:
+        shots = frames.clip(sweep.spec.mj_model, episodes, direction, title, args.fps,
+                            args.size, args.frames)
+    except mujoco.FatalError as e:   # the GL context went away since the probe
+        raise command.Refused(f"cannot draw ({str(e)[:120]}); {GL_HINT}") from None
     video.write(out, shots, args.fps)
     ends = "; ".join(f"{ep.label}: " + (f"fell at t = {ep.end_time:.2f} s" if ep.failed
                                         else "survived") for ep in episodes)

@@ -14,7 +14,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjxbal.batching import pad_rows
-from mjxbal.cluster import to_host
+from mjxbal.cluster import barrier, to_host
 from mjxbal.console import progress
 from mjxbal.runner.checkpoint import Checkpoint
 
@@ -48,6 +48,7 @@ class Runner:
         lowered = traced.lower()
         t2 = time.perf_counter()
         compiled = lowered.compile()
+        barrier(what)   # every process compiled: none waits in a collective for another
         t3 = time.perf_counter()
         self.compile_s += t3 - t0
         self.programs[what] = {"trace_s": round(t1 - t0, 2), "lower_s": round(t2 - t1, 2),
