@@ -179,6 +179,21 @@ class _Watchdog(threading.Thread):
             time.sleep(1.0)
 
 
+PEER_SIGNS = ("Gloo", "Connection closed", "coordination service", "DEADLINE_EXCEEDED")
+
+
+def end_if_peer_failed(cluster: Cluster | None, error: BaseException) -> None:
+    """A collective that failed because a peer went away (JAX raises a runtime error
+    naming gloo or the coordination service) ends this process with one line, exit code
+    3, before the coordination service aborts it with a stack dump. Anything else: nothing."""
+    if cluster is None or not cluster.active or _STOPPING.is_set():
+        return
+    text = str(error)
+    if type(error).__name__ == "JaxRuntimeError" and any(s in text for s in PEER_SIGNS):
+        first = text.strip().splitlines()[0][:160] if text.strip() else type(error).__name__
+        _die(f"another process of the job went away ({first})")
+
+
 def _beat(client: Any, process: int) -> str | None:
     """`process`'s last beat, None before its first."""
     try:

@@ -101,6 +101,9 @@ def run_job(prog: str, devices: int, job: Callable[[int, Log], str],
             result = job(n_dev, log)
         except Refused as e:
             return fail(prog, str(e))
+        except Exception as e:
+            cluster_mod.end_if_peer_failed(cluster, e)   # one line, exit 3, if so
+            raise
         # on success only: a process that failed ends at once, its peers' watchdogs see it
         cluster_mod.stop(cluster)
     print(result)

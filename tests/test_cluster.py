@@ -66,26 +66,29 @@ def test_two_processes_give_the_two_device_table(two_processes, tmp_path):
     assert rows(out) == rows(one)
 
 
+@pytest.mark.parametrize("victim", [1, 0])
 @pytest.mark.timeout(300)
-def test_a_killed_peer_ends_the_run_with_one_line(two_processes, tmp_path):
-    """Process 1 is killed while compiling: process 0 ends within its --peer-timeout
-    (and a margin), with exit code 3 and one error line, rather than waiting for ever."""
+def test_a_killed_peer_ends_the_run_with_one_line(two_processes, tmp_path, victim):
+    """One process is killed (the other, or the coordinator itself) while the job
+    compiles or trains: the survivor ends within its --peer-timeout (and a margin), with
+    exit code 3 and one error line, rather than waiting for ever or dumping a stack."""
     port = free_port()
-    peer = start(tmp_path / "cut", port, 1, "--peer-timeout", "5")
-    lead = start(tmp_path / "cut", port, 0, "--peer-timeout", "5")
+    marker = "compiling train segment" if victim == 1 else "train segment 1/"
+    procs = {i: start(tmp_path / "cut", port, i, "--peer-timeout", "5") for i in (1, 0)}
+    killed, survivor = procs[victim], procs[1 - victim]
     try:
-        for line in peer.stderr:
-            if "compiling train segment" in line:
-                peer.kill()
+        for line in killed.stderr:
+            if marker in line:
+                killed.kill()
                 break
-        killed = time.monotonic()
-        _, err = lead.communicate(timeout=120)
-        waited = time.monotonic() - killed
+        t0 = time.monotonic()
+        _, err = survivor.communicate(timeout=120)
+        waited = time.monotonic() - t0
     finally:
-        peer.kill()
-        lead.kill()
-    errors = [ln for ln in err.splitlines() if "error:" in ln]
-    assert lead.returncode == 3 and len(errors) == 1 and "process 1" in errors[0], err[-2000:]
+        for p in procs.values():
+            p.kill()
+    lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith("[")]
+    assert survivor.returncode == 3 and len(lines) == 1 and "error:" in lines[0], err[-2000:]
     assert waited < 60
 
 
