@@ -1,6 +1,7 @@
 """Several processes, one sweep (`jax.distributed` over gloo on localhost): two processes
-of one device each give the table of one process with two devices; a killed peer ends
-the run with one line instead of a hang; bad cluster flags are one line, exit code 2."""
+of one device each give the table of one process (test_sweep_cli.py: = two devices); a
+killed peer ends the run with one line instead of a hang; bad cluster flags are one
+line, exit code 2."""
 import json
 import os
 import socket
@@ -50,7 +51,10 @@ def two_processes(tmp_path_factory):
 
 
 @pytest.mark.timeout(600)
-def test_two_processes_give_the_two_device_table(two_processes, tmp_path):
+def test_two_processes_give_the_one_process_table(two_processes, tmp_path):
+    """Two processes of one device each give the table of one process on one device,
+    which test_sweep_cli.py finds equal to one process on two devices (one device here:
+    the program the sweep tests compiled already, so the suite pays for it once)."""
     out, procs, results = two_processes
     assert [p.returncode for p in procs] == [0, 0], [r[1][-2000:] for r in results]
     worker, writer = results
@@ -59,14 +63,13 @@ def test_two_processes_give_the_two_device_table(two_processes, tmp_path):
     meta = json.loads((out / "sweep.json").read_text())["meta"]
     assert meta["processes"] == 2
     one = tmp_path / "one"
-    r = subprocess.run([sys.executable, "-m", "mjxbal.sweep", *TINY, "--devices", "2",
-                        "--out", str(one)], capture_output=True, text=True, timeout=400,
-                       env={**os.environ, "XLA_FLAGS": "--xla_force_host_platform_device_count=2"})
+    r = subprocess.run([sys.executable, "-m", "mjxbal.sweep", *TINY, "--devices", "1",
+                        "--out", str(one)], capture_output=True, text=True, timeout=400)
     assert r.returncode == 0, r.stderr[-2000:]
     assert rows(out) == rows(one)
 
 
-@pytest.mark.parametrize("victim", [1, 0])
+@pytest.mark.parametrize("victim", [1, pytest.param(0, marks=pytest.mark.slow)])
 @pytest.mark.timeout(300)
 def test_a_killed_peer_ends_the_run_with_one_line(two_processes, tmp_path, victim):
     """One process is killed (the other, or the coordinator itself) while the job
