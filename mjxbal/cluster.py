@@ -111,12 +111,6 @@ def barrier(what: str, timeout_s: float = 3600.0) -> None:
                                                     int(timeout_s * 1000))
 
 
-def process_count() -> int:
-    import jax
-
-    return jax.process_count()
-
-
 def is_writer() -> bool:
     """Whether this process writes the job's files (process 0)."""
     import jax

@@ -26,33 +26,48 @@ def add_console_flags(parser: argparse.ArgumentParser) -> None:
                         help="also show XLA's and MuJoCo's own messages (else in a log file)")
 
 
-class Lines:
-    """Progress as one stamped line per finished step: rate and ETA."""
+class _Counted:
+    """What every progress display counts: steps done and the seconds they took."""
 
-    def __init__(self, log: Log, what: str, total: int, steps_each: int, start: int = 0):
-        self.log, self.what, self.total, self.steps_each = log, what, total, steps_each
+    def __init__(self, what: str, total: int, steps_each: int):
+        self.what, self.total, self.steps_each = what, total, steps_each
         self.done, self.seconds = 0, 0.0
 
-    def tick(self, seconds: float, index: int, note: str = "") -> None:
+    def _count(self, seconds: float) -> str:
+        """Count one finished step; "N env steps/s" so far ("" when the steps are not
+        env steps, e.g. the bench's batch sizes)."""
         self.done += 1
         self.seconds += seconds
         rate = self.done * self.steps_each / max(self.seconds, 1e-9)
+        return f"{rate:,.0f} env steps/s" if self.steps_each else ""
+
+
+class Lines(_Counted):
+    """Progress as one stamped line per finished step: rate and ETA."""
+
+    def __init__(self, log: Log, what: str, total: int, steps_each: int, start: int = 0):
+        super().__init__(what, total, steps_each)
+        self.log = log
+
+    def tick(self, seconds: float, index: int, note: str = "") -> None:
+        rate = self._count(seconds)
         eta = (self.total - index - 1) * self.seconds / self.done
-        self.log(f"{self.what} {index + 1}/{self.total}: {rate:,.0f} env steps/s, "
+        self.log(f"{self.what} {index + 1}/{self.total}: {rate and rate + ', '}"
                  f"ETA {eta:.0f} s{note and ', ' + note}")
 
     def close(self) -> None:
         pass
 
 
-class Bar:
+class Bar(_Counted):
     """Progress as a rich bar: done/total, elapsed, ETA, env steps/s."""
 
     def __init__(self, console: "Console", what: str, total: int, steps_each: int,
                  start: int = 0):
         from rich import progress as rp
 
-        self.console, self.steps_each, self.done, self.seconds = console, steps_each, 0, 0.0
+        super().__init__(what, total, steps_each)
+        self.console = console
         self.bar = rp.Progress(
             rp.TextColumn("{task.description}"), rp.BarColumn(), rp.MofNCompleteColumn(),
             rp.TimeElapsedColumn(), rp.TextColumn("ETA"), rp.TimeRemainingColumn(),
@@ -62,11 +77,8 @@ class Bar:
         console.live = self.bar
 
     def tick(self, seconds: float, index: int, note: str = "") -> None:
-        self.done += 1
-        self.seconds += seconds
-        rate = self.done * self.steps_each / max(self.seconds, 1e-9)
-        self.bar.update(self.task, completed=index + 1,
-                        rate=f"{rate:,.0f} env steps/s{note and ', ' + note}")
+        shown = ", ".join(x for x in (self._count(seconds), note) if x)
+        self.bar.update(self.task, completed=index + 1, rate=shown)
 
     def close(self) -> None:
         self.bar.stop()

@@ -31,8 +31,7 @@ def scripted(model, failed: bool) -> Episode:
     force = np.zeros((N, model.nbody, 3))
     force[list(PUSHED), frames._root_body(model) or 1] = (0.0, 50.0, 0.0)
     time = np.arange(N) * 0.04
-    return Episode("scripted", time, qpos, np.repeat(model.body_pos[None, :0], N, 0)
-                   if not model.nmocap else np.zeros((N, model.nmocap, 3)),
+    return Episode("scripted", time, qpos, np.zeros((N, model.nmocap, 3)),
                    np.tile([1.0, 0, 0, 0], (N, model.nmocap, 1)), force, failed,
                    float(time[-1]) if not failed else 0.2)
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from mjxbal import command, robots
 from mjxbal.loops import rollout
-from mjxbal.runner import saved
+from mjxbal.runner import grid, saved
 from mjxbal.runner.sweep import Grid
 
 
@@ -97,8 +97,7 @@ def _threshold_cell(a: np.ndarray, b: np.ndarray) -> int | None:
     """The impulse index to show for survival rows `a`, `b` (one direction): the better
     controller's largest impulse before its first failure, where the other fails; else
     the largest impulse where the two differ (a non-monotone response); None if never."""
-    last_ok = [int(np.argmin(x)) - 1 if not x.all() else len(x) - 1 for x in (a, b)]
-    best = max(last_ok)
+    best = int(grid.first_failure(np.stack([a, b])).max()) - 1
     if best >= 0 and a[best] != b[best]:
         return best
     differ = np.flatnonzero(a != b)

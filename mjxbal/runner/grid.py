@@ -32,12 +32,18 @@ def push_cells(dirs_deg: np.ndarray, impulse_values: np.ndarray) -> Any:
     return jax.vmap(PushTask.make)(jnp.asarray(d_rad), jnp.asarray(j_all))
 
 
+def first_failure(survived: np.ndarray) -> np.ndarray:
+    """Per row of a (..., impulses) survival table of 0/1, the index of the first
+    impulse not survived (the number of impulses when every one was)."""
+    ok = np.asarray(survived) > 0.5
+    return np.where(ok.all(-1), ok.shape[-1], np.argmin(ok, axis=-1))
+
+
 def largest_survived(survived: np.ndarray, impulse_values: np.ndarray) -> np.ndarray:
     """Per direction (rows), the largest impulse below the first failure (0 when the
     smallest push already fails): the paper's protocol of raising the push 1 N·s at a
     time until the robot falls. `survived` is (directions, impulses) of 0/1."""
-    ok = np.asarray(survived) > 0.5
-    first_fail = np.where(ok.all(1), ok.shape[1], np.argmin(ok, axis=1))
+    first_fail = first_failure(survived)
     padded = np.concatenate([[0.0], np.asarray(impulse_values, float)])
     return padded[first_fail]
 
@@ -46,6 +52,6 @@ def survived_above_first_failure(survived: np.ndarray) -> np.ndarray:
     """Per direction, how many impulses above the first failure were survived anyway
     (a sign of a non-monotone response, reported rather than hidden)."""
     ok = np.asarray(survived) > 0.5
-    first_fail = np.where(ok.all(1), ok.shape[1], np.argmin(ok, axis=1))
+    first_fail = first_failure(ok)
     above = np.arange(ok.shape[1])[None, :] > first_fail[:, None]
     return (ok & above).sum(1)

@@ -15,10 +15,8 @@ import numpy as np
 
 from mjxbal.batching import pad_rows
 from mjxbal.cluster import barrier, to_host
-from mjxbal.console import progress
+from mjxbal.console import Log, progress
 from mjxbal.runner.checkpoint import Checkpoint
-
-Log = Callable[[str], None]
 
 
 def split_blocks(n: int, size: int) -> list[tuple[int, int]]:
@@ -86,6 +84,7 @@ class Runner:
         self.log(f"compiling {what} ...")
         compiled = self.compile(segment, carry, jnp.int32(0), what=what)
         shown = progress(self.log, what, count, steps_each, done["pieces"])
+        whole = carry
         try:
             for i in range(done["pieces"], count):
                 carry, seconds = self._timed(compiled, carry, jnp.int32(i))
@@ -97,7 +96,7 @@ class Runner:
                     break
         finally:
             shown.close()
-        return to_host(carry)   # whole on every process, for what the caller reads
+        return whole   # whole on every process, for what the caller reads
 
     def blocks(self, name: str, what: str, fn: Callable[..., Any], shared: Any,
                rows: tuple[Any, ...], block_size: int, steps_each: int) -> Any:
