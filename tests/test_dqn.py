@@ -377,7 +377,9 @@ def test_epsilon_and_learning_rate_schedules():
     config = DQNConfig(epsilon_schedule=optax.linear_schedule(1.0, 0.1, 100))
     state = dqn.init(config, 2, 2, jax.random.key(0), 0.3)  # eps0 is not read then
     for steps, want in ((0, 1.0), (50, 0.55), (100, 0.1), (10**4, 0.1)):
-        got = dqn.epsilon(state.replace(inserted=jnp.int32(steps), episode=jnp.int32(7)), config)
+        moved = state.replace(buffer=state.buffer.replace(inserted=jnp.int32(steps)),
+                              episode=jnp.int32(7))
+        got = dqn.epsilon(moved, config)
         assert float(got) == pytest.approx(want, abs=1e-6)
     # A learning-rate schedule is applied per gradient step: a zero rate never moves the
     # net, a constant one moves it as the same float rate does.

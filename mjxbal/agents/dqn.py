@@ -18,9 +18,7 @@ It knows no robot: any observation vector and any number of discrete actions wil
 """
 from __future__ import annotations
 
-import contextlib
 import dataclasses
-import io
 from typing import Any, Callable
 
 import flax.linen as nn
@@ -30,10 +28,7 @@ import numpy as np
 import optax
 from flax import struct
 
-# brax imports mujoco.mjx, which announces on stdout that its optional GPU (Warp)
-# backend is absent; on a CPU box that is expected, so keep it out of users' output.
-with contextlib.redirect_stdout(io.StringIO()):
-    from brax.training.replay_buffers import ReplayBufferState, UniformSamplingQueue
+from mjxbal.agents import replay
 
 Params = Any
 Schedule = Callable[[jax.Array], jax.Array]  # e.g. an optax schedule
@@ -135,12 +130,16 @@ class DQNState:
     params: Params
     target_params: Params
     opt_state: optax.OptState
-    buffer: ReplayBufferState
+    buffer: replay.Replay
     steps_since_copy: jax.Array  # env steps since the last target copy (int32)
     episode: jax.Array  # episodes ended so far (int32)
     updates: jax.Array  # gradient steps taken so far (int32)
-    inserted: jax.Array  # transitions ever stored (int32); the ring's write position
     hyper: Hyper
+
+    @property
+    def inserted(self) -> jax.Array:
+        """Transitions ever stored (int32): the env steps learned from so far."""
+        return self.buffer.inserted
 
 
 def _num_actions(params: Params) -> int:
@@ -157,34 +156,16 @@ def _optimizer(config: DQNConfig) -> optax.GradientTransformation:
 
 def _transition(obs: Any, action: Any, reward: Any, next_obs: Any,
                 terminal: Any) -> dict[str, jax.Array]:
-    """One replay row; all float32 so that brax flattens it without casts."""
+    """One replay row, all float32."""
     f = lambda x: jnp.asarray(x, jnp.float32)
     return {"obs": f(obs), "action": f(action), "reward": f(reward), "next_obs": f(next_obs),
             "terminal": f(terminal)}
 
 
-def _buffer(config: DQNConfig, obs_size: int) -> UniformSamplingQueue:
-    """The replay memory's (stateless) operations; its state is `DQNState.buffer`.
-
-    brax's queue state, flattening and uniform sampling are used as they are. Its
-    insert is not: it is a FIFO that, once full, rolls the whole memory by one row, and
-    under vmap its `lax.cond` becomes a select, so the O(buffer_size) roll would run on
-    every insert. `_store` writes in place instead (a ring)."""
+def _empty_buffer(config: DQNConfig, obs_size: int, key: jax.Array) -> replay.Replay:
+    """The replay memory (`agents.replay`, a ring of `buffer_size` rows)."""
     z = np.zeros(obs_size, np.float32)
-    dummy = _transition(z, 0.0, 0.0, z, 0.0)
-    return UniformSamplingQueue(config.buffer_size, dummy, config.batch_size)
-
-
-def _store(buffer: UniformSamplingQueue, state: ReplayBufferState, inserted: jax.Array,
-           row: dict[str, jax.Array]) -> ReplayBufferState:
-    """Write one transition over the oldest slot of the ring, O(row); the valid rows are
-    then [0, insert_position), which brax's sampler draws from uniformly."""
-    flat = buffer._flatten_fn(jax.tree.map(lambda x: x[None], row))
-    size = state.data.shape[0]
-    data = jax.lax.dynamic_update_slice_in_dim(state.data, flat.astype(state.data.dtype),
-                                               inserted % size, axis=0)
-    return state.replace(data=data, insert_position=jnp.minimum(inserted + 1, size),
-                         sample_position=jnp.zeros_like(state.sample_position))
+    return replay.init(config.buffer_size, _transition(z, 0.0, 0.0, z, 0.0), key)
 
 
 def init(config: DQNConfig, obs_size: int, num_actions: int, key: jax.Array,
@@ -197,8 +178,8 @@ def init(config: DQNConfig, obs_size: int, num_actions: int, key: jax.Array,
     zero = jnp.zeros((), jnp.int32)
     return DQNState(params=params, target_params=params,
                     opt_state=_optimizer(config).init(params),
-                    buffer=_buffer(config, obs_size).init(k_buffer),
-                    steps_since_copy=zero, episode=zero, updates=zero, inserted=zero,
+                    buffer=_empty_buffer(config, obs_size, k_buffer),
+                    steps_since_copy=zero, episode=zero, updates=zero,
                     hyper=eps0 if isinstance(eps0, Hyper) else hyper(config, eps0))
 
 
@@ -250,16 +231,16 @@ def loss_fn(config: DQNConfig, params: Params, target_params: Params,
     return optax.losses.huber_loss(q_taken, target, delta=config.huber_delta).mean()
 
 
-def _train_step(config: DQNConfig, buffer: UniformSamplingQueue, state: DQNState
+def _train_step(config: DQNConfig, state: DQNState
                 ) -> tuple[tuple[Params, optax.OptState, jax.Array], jax.Array]:
     """One Adam step on a uniformly sampled batch. Returns only what changes (params,
-    Adam's state, the buffer's key), so that the `lax.cond` around it (a select under
+    Adam's state, the memory's key), so that the `lax.cond` around it (a select under
     vmap) does not carry the replay data."""
-    buffer_state, batch = buffer.sample_internal(state.buffer)
+    memory, batch = replay.sample(state.buffer, config.batch_size)
     loss, grads = jax.value_and_grad(
         lambda p: loss_fn(config, p, state.target_params, batch, state.hyper))(state.params)
     updates, opt_state = _optimizer(config).update(grads, state.opt_state, state.params)
-    return (optax.apply_updates(state.params, updates), opt_state, buffer_state.key), loss
+    return (optax.apply_updates(state.params, updates), opt_state, memory.key), loss
 
 
 def _update_target(config: DQNConfig, state: DQNState, steps: jax.Array,
@@ -293,21 +274,18 @@ def update(config: DQNConfig, state: DQNState, obs: jax.Array, action: jax.Array
     advances. `terminal` (no bootstrap) and `done` (episode end) are separate so that a
     time-cap end may bootstrap. Returns the new state and the loss (NaN without a step).
     """
-    buffer = _buffer(config, obs.shape[-1])
-    row = _transition(obs, action, reward, next_obs, terminal)
-    buffer_state = _store(buffer, state.buffer, state.inserted, row)
+    memory = replay.add(state.buffer, _transition(obs, action, reward, next_obs, terminal))
     steps = state.steps_since_copy + 1
     done = jnp.asarray(done) > 0
-    ready = buffer.size(buffer_state) >= state.hyper.min_replay
+    ready = replay.size(memory) >= state.hyper.min_replay
     train_now = ready & ((steps % config.train_every == 0) | done)
-    state = state.replace(buffer=buffer_state, steps_since_copy=steps,
-                          inserted=state.inserted + 1)
-    skip = lambda: ((state.params, state.opt_state, buffer_state.key),
+    state = state.replace(buffer=memory, steps_since_copy=steps)
+    skip = lambda: ((state.params, state.opt_state, memory.key),
                     jnp.full((), jnp.nan, jnp.float32))
-    (params, opt_state, buffer_key), loss = jax.lax.cond(
-        train_now, lambda: _train_step(config, buffer, state), skip)
+    (params, opt_state, memory_key), loss = jax.lax.cond(
+        train_now, lambda: _train_step(config, state), skip)
     state = state.replace(params=params, opt_state=opt_state,
-                          buffer=buffer_state.replace(key=buffer_key),
+                          buffer=memory.replace(key=memory_key),
                           updates=state.updates + train_now.astype(jnp.int32))
 
     state = _update_target(config, state, steps, done)
@@ -316,4 +294,4 @@ def update(config: DQNConfig, state: DQNState, obs: jax.Array, action: jax.Array
 
 def replay_size(state: DQNState) -> jax.Array:
     """Transitions held in the replay memory (at most `buffer_size`)."""
-    return state.buffer.insert_position - state.buffer.sample_position
+    return replay.size(state.buffer)
