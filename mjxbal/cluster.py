@@ -19,6 +19,7 @@ import time
 from typing import Any
 
 PEER_EXIT = 3
+MAX_PROCESSES = 1024
 _STOPPING = threading.Event()
 
 
@@ -51,17 +52,16 @@ class Cluster:
         host, _, port = self.coordinator.rpartition(":")
         if not host or not port.isdigit():
             return f"--coordinator {self.coordinator!r}: expected HOST:PORT"
-        if self.peer_timeout <= 0:
-            return "--peer-timeout must be positive"
         return ""
 
 
-def from_env() -> Cluster:
-    """The cluster the MJXBAL_COORDINATOR / MJXBAL_NUM_PROCESSES / MJXBAL_PROCESS_ID
-    variables describe (the flags' defaults)."""
+def env_defaults() -> dict[str, str]:
+    """The MJXBAL_COORDINATOR / MJXBAL_NUM_PROCESSES / MJXBAL_PROCESS_ID variables as
+    given (the flags' defaults, which the command line parses and checks like flags)."""
     env = os.environ
-    return Cluster(env.get("MJXBAL_COORDINATOR", ""), int(env.get("MJXBAL_NUM_PROCESSES", "1")),
-                   int(env.get("MJXBAL_PROCESS_ID", "0")))
+    return {"coordinator": env.get("MJXBAL_COORDINATOR", ""),
+            "num_processes": env.get("MJXBAL_NUM_PROCESSES", "1"),
+            "process_id": env.get("MJXBAL_PROCESS_ID", "0")}
 
 
 def start(cluster: Cluster) -> None:

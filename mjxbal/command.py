@@ -14,7 +14,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from mjxbal import cluster as cluster_mod
-from mjxbal import console
+from mjxbal import console, stack
 from mjxbal import settings as settings_mod
 from mjxbal.console import Log, add_console_flags  # noqa: F401  (re-exported for the CLIs)
 
@@ -36,6 +36,15 @@ class OneLineParser(argparse.ArgumentParser):
         raise UsageError(f"{message} (see --help)")
 
 
+def check_stack() -> None:
+    """UsageError naming the installed member of the coupled stack (jax, jaxlib, mujoco,
+    mujoco-mjx) that is not at its pin, with the command that fixes it; every command
+    line calls it before anything else (`mjxbal.stack`)."""
+    problem = stack.problem()
+    if problem:
+        raise UsageError(problem)
+
+
 def fail(prog: str, message: str) -> int:
     """Print the one-line error and return the exit code for bad input."""
     print(f"{prog}: error: {message}", file=sys.stderr)
@@ -46,17 +55,66 @@ def _csv_tuple(text: str) -> tuple[str, ...]:
     return tuple(x.strip() for x in text.split(",") if x.strip())
 
 
+class Number:
+    """An argparse `type` for a numeric flag with declared bounds (`settings.flag`'s
+    positive / minimum / maximum): a value that is not a number of its kind, not finite
+    or out of bounds is refused at parsing, in one line. With `many`, a comma-separated
+    list of such numbers (a tuple)."""
+
+    def __init__(self, opt: str, kind: type, positive: bool = False,
+                 minimum: float | None = None, maximum: float | None = None,
+                 many: bool = False):
+        self.opt, self.kind, self.many = opt, kind, many
+        self.bounds = {"positive": positive, "minimum": minimum, "maximum": maximum}
+        self.__name__ = kind.__name__    # argparse names the type in its messages
+
+    def one(self, text: str) -> float:
+        try:
+            value = self.kind(text)
+        except ValueError:
+            what = "an integer" if self.kind is int else "a number"
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        problem = settings_mod.number_problem(self.opt, value, self.bounds)
+        if problem:
+            raise argparse.ArgumentTypeError(problem.removeprefix(self.opt + " "))
+        return value
+
+    def __call__(self, text: str) -> float | tuple[float, ...]:
+        if not self.many:
+            return self.one(text)
+        items = _csv_tuple(text)
+        if not items:
+            raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}")
+        return tuple(self.one(x) for x in items)
+
+
+def add_number(parser: argparse.ArgumentParser, opt: str, kind: type, default: Any, help: str,
+               positive: bool = False, minimum: float | None = None,
+               maximum: float | None = None, many: bool = False, **kwargs: Any) -> None:
+    """A numeric flag (`many`: a comma-separated list) whose bounds are checked as it is
+    parsed and shown in its --help."""
+    number = Number(opt, kind, positive, minimum, maximum, many)
+    shown = "" if default is None else f"default {default}; "
+    parser.add_argument(opt, type=number, default=default, **kwargs,
+                        help=f"{help} ({shown}{settings_mod.describe_bounds(number.bounds)})")
+
+
 def add_settings_flags(parser: argparse.ArgumentParser, cls: type) -> None:
     """One flag per field of the settings dataclass `cls` made with `settings.flag`,
-    with its default and help; a tuple field is a comma-separated list."""
+    with its default and help; a tuple field is a comma-separated list, a numeric one
+    is checked against its bounds as it is parsed."""
     for f in dataclasses.fields(cls):
         if "help" not in f.metadata:
             continue
-        kind = type(f.default)
+        opt, kind, meta = "--" + f.name.replace("_", "-"), type(f.default), f.metadata
+        if kind in (int, float):
+            add_number(parser, opt, kind, f.default, meta["help"], meta["positive"],
+                       meta["minimum"], meta["maximum"], dest=f.name)
+            continue
         convert = _csv_tuple if kind is tuple else kind
         shown = ",".join(f.default) if kind is tuple else f.default
-        parser.add_argument("--" + f.name.replace("_", "-"), dest=f.name, type=convert,
-                            default=f.default, help=f"{f.metadata['help']} (default {shown})")
+        parser.add_argument(opt, dest=f.name, type=convert, default=f.default,
+                            help=f"{meta['help']} (default {shown})")
 
 
 def settings_from(args: argparse.Namespace, cls: type) -> Any:
@@ -138,17 +196,19 @@ def versions() -> dict[str, str]:
 def add_cluster_flags(parser: argparse.ArgumentParser) -> None:
     """--coordinator, --num-processes, --process-id, --cluster auto, --peer-timeout
     (defaults from MJXBAL_COORDINATOR, MJXBAL_NUM_PROCESSES, MJXBAL_PROCESS_ID)."""
-    env = cluster_mod.from_env()
-    parser.add_argument("--coordinator", default=env.coordinator,
+    env = cluster_mod.env_defaults()
+    parser.add_argument("--coordinator", default=env["coordinator"],
                         help="HOST:PORT of process 0, for a job over several processes")
-    parser.add_argument("--num-processes", type=int, default=env.num_processes,
-                        help="processes in the job (default 1)")
-    parser.add_argument("--process-id", type=int, default=env.process_id,
-                        help="this process's number, 0 .. num-processes - 1")
+    add_number(parser, "--num-processes", int, env["num_processes"], "processes in the job",
+               positive=True, maximum=cluster_mod.MAX_PROCESSES)
+    add_number(parser, "--process-id", int, env["process_id"],
+               "this process's number, 0 .. num-processes - 1", minimum=0,
+               maximum=cluster_mod.MAX_PROCESSES - 1)
     parser.add_argument("--cluster", choices=("flags", "auto"), default="flags",
                         help="auto: let JAX detect the cluster (Slurm, Open MPI, ...)")
-    parser.add_argument("--peer-timeout", type=float, default=30.0,
-                        help="s a silent peer process is waited for before the job ends")
+    add_number(parser, "--peer-timeout", float, 30.0,
+               "s a silent peer process is waited for before the job ends", positive=True,
+               maximum=86_400.0)
 
 
 def cluster_from(args: argparse.Namespace) -> cluster_mod.Cluster:

@@ -25,13 +25,13 @@ def use_cpu_cores(count: int = 0) -> bool:
     """Give the JAX CPU backend `count` devices (0: one per core), unless JAX has
     started already or XLA_FLAGS sets the count itself. Returns whether it did."""
     import jax
-    from jax._src import xla_bridge
 
     if "xla_force_host_platform_device_count" in os.environ.get("XLA_FLAGS", ""):
         return False
-    if xla_bridge.backends_are_initialized():
+    try:
+        jax.config.update("jax_num_cpu_devices", count or host_cores())
+    except RuntimeError:   # the backends have started: the count is what it is
         return False
-    jax.config.update("jax_num_cpu_devices", count or host_cores())
     return True
 
 

@@ -7,30 +7,65 @@ flag; `problems(settings)` lists what is wrong with a value, one line each."""
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 from typing import Any
 
 from mjxbal import devices
 
 MEMORY_SHARE = 0.5  # of the host's memory a run may plan to hold at once
+SEED_MAX = 2**32 - 1   # a seed is a uint32 PRNG seed
+DEVICES_MAX = 4096
+RUNS_MAX = 4096        # learners, seeds or runs trained side by side
+EPISODES_MAX = 1_000_000
+IMPULSE_MAX = 10_000.0  # N·s
 
 
 def flag(default: Any, help: str, minimum: float | None = None,
-         choices: tuple[str, ...] | None = None, positive: bool = False) -> Any:
-    """A settings field that is also a command-line flag. `minimum` is inclusive;
-    `positive` asks for a value > 0; `choices` (for a tuple field: each item) limits
-    the values."""
-    meta = {"help": help, "minimum": minimum, "choices": choices, "positive": positive}
+         choices: tuple[str, ...] | None = None, positive: bool = False,
+         maximum: float | None = None) -> Any:
+    """A settings field that is also a command-line flag. `minimum` and `maximum` are
+    inclusive; `positive` asks for a value > 0; `choices` (for a tuple field: each item)
+    limits the values. A numeric flag must be finite and must declare a `maximum`, so
+    that no number, however large, reaches the job unchecked."""
+    if isinstance(default, (int, float)) and not isinstance(default, bool) and maximum is None:
+        raise TypeError(f"a numeric flag needs a maximum (help: {help!r})")
+    meta = {"help": help, "minimum": minimum, "choices": choices, "positive": positive,
+            "maximum": maximum}
     return dataclasses.field(default=default, metadata=meta)
+
+
+def number_problem(opt: str, value: float, meta: Any) -> str | None:
+    """What is wrong with a numeric value of flag `opt` under its declared bounds
+    (`meta`: positive, minimum, maximum), or None."""
+    kind = "integer" if isinstance(value, int) else "number"
+    if not math.isfinite(value):
+        return f"{opt} must be a finite {kind}, got {value}"
+    if meta.get("positive") and not value > 0:
+        return f"{opt} must be a positive {kind}, got {value}"
+    if meta.get("minimum") is not None and not value >= meta["minimum"]:
+        return f"{opt} must be at least {_shown(meta['minimum'])}, got {value}"
+    if meta.get("maximum") is not None and not value <= meta["maximum"]:
+        return f"{opt} must be at most {_shown(meta['maximum'])}, got {value}"
+    return None
+
+
+def _shown(x: float) -> str:
+    return str(x) if isinstance(x, int) else f"{x:g}"
+
+
+def describe_bounds(meta: Any) -> str:
+    """The accepted range of a numeric flag in words, for its --help."""
+    low = "> 0" if meta.get("positive") else (
+        f">= {_shown(meta['minimum'])}" if meta.get("minimum") is not None else "")
+    high = f"<= {_shown(meta['maximum'])}" if meta.get("maximum") is not None else ""
+    return ", ".join(x for x in (low, high) if x)
 
 
 def _field_problem(name: str, value: Any, meta: Any) -> str | None:
     opt = "--" + name.replace("_", "-")
-    if meta.get("positive") and not value > 0:
-        kind = "integer" if isinstance(value, int) else "number"
-        return f"{opt} must be a positive {kind}, got {value}"
-    if meta.get("minimum") is not None and not value >= meta["minimum"]:
-        return f"{opt} must be at least {meta['minimum']}, got {value}"
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return number_problem(opt, value, meta)
     choices = meta.get("choices")
     if choices:
         items = value if isinstance(value, tuple) else (value,)
@@ -52,6 +87,16 @@ def problems(settings: Any) -> list[str]:
     if not out and extra is not None:
         out += extra()
     return out
+
+
+def seed_flag(help: str = "random seed") -> Any:
+    """The random seed's flag: 0 to 2**32 - 1."""
+    return flag(0, help, minimum=0, maximum=SEED_MAX)
+
+
+def devices_flag(help: str = "JAX devices to spread the runs over") -> Any:
+    """The device count's flag: 0 means all of them."""
+    return flag(0, f"{help} (0: all; on a CPU, one per core)", minimum=0, maximum=DEVICES_MAX)
 
 
 def host_memory_bytes() -> int:
@@ -92,13 +137,14 @@ class GridSettings:
     """The push grid every sweep shares: directions x impulses, and how to run it.
     A robot's sweep settings subclass it with their own defaults and fields."""
 
-    directions: int = flag(12, "push directions, evenly spaced (12: every 30 deg)", positive=True)
-    resolution: float = flag(1.0, "impulse step, N·s", positive=True)
-    max_impulse: float = flag(50.0, "largest impulse tried, N·s", positive=True)
-    seed: int = flag(0, "random seed: the same seed gives the same table")
-    chunk: int = flag(256, "rows per vmapped chunk on each device", positive=True)
-    devices: int = flag(0, "JAX devices to spread the work over (0: all; on a CPU, one per core)",
-                        minimum=0)
+    directions: int = flag(12, "push directions, evenly spaced (12: every 30 deg)", positive=True,
+                           maximum=3600)
+    resolution: float = flag(1.0, "impulse step, N·s", positive=True, maximum=1000.0)
+    max_impulse: float = flag(50.0, "largest impulse tried, N·s", positive=True,
+                             maximum=IMPULSE_MAX)
+    seed: int = seed_flag("random seed: the same seed gives the same table")
+    chunk: int = flag(256, "rows per vmapped chunk on each device", positive=True, maximum=65536)
+    devices: int = devices_flag("JAX devices to spread the work over")
 
     BYTES_PER_CELL = 512  # host copies of a cell's push, key and outcomes, generously
 

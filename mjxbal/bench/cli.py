@@ -16,6 +16,8 @@ from typing import Sequence
 from mjxbal import command, robots, settings
 
 PROG = "python -m mjxbal.bench"
+MAX_BATCH = 1 << 20   # worlds in one batch
+WORLD_BYTES = 256 << 10  # one world's physics data, its copies and the learner's share, generously
 
 
 def peak_rss_mib() -> float:
@@ -99,48 +101,51 @@ def plot(path: str, robot: str, rows: list[dict]) -> None:
     save_figure(fig, path)
 
 
-def checked(argv: Sequence[str] | None) -> tuple[argparse.Namespace, list[int]]:
-    """Parsed flags and batch sizes; UsageError on bad input (before JAX is imported)."""
+def parser() -> argparse.ArgumentParser:
+    """The bench's flags, every number checked against its bounds as it is parsed."""
     p = command.OneLineParser(prog=PROG, description=__doc__.split("\n\n")[1])
     p.add_argument("--robot", default="ars", help=f"one of: {', '.join(robots.with_job('has_bench'))}")
-    p.add_argument("--sizes", default=None,
-                   help="comma-separated batch sizes (default 64,256,1024,4096,8192; "
-                        "with --profile 1024)")
+    command.add_number(p, "--sizes", int, None, "comma-separated batch sizes (default "
+                       "64,256,1024,4096,8192; with --profile 1024)", positive=True,
+                       maximum=MAX_BATCH, many=True)
     p.add_argument("--profile", action="store_true",
                    help="time each stage of one physics step, MJX against native MuJoCo's "
                         "own timers (--robot may list several, comma-separated)")
-    p.add_argument("--chunk", type=int, default=256, help="envs per vmapped chunk on each device")
-    p.add_argument("--devices", type=int, default=0,
-                   help="JAX devices for MJX (default 0: all; on a CPU, one per core)")
-    p.add_argument("--repeats", type=int, default=2,
-                   help="timed runs per engine, taken in turns; the best of each is kept")
-    p.add_argument("--processes", type=int, default=1,
-                   help="N > 1: MJX alone on 1 process x 1 device, 1 process x N devices and "
-                        "N processes x 1 device (jax.distributed on localhost), side by side")
+    command.add_number(p, "--chunk", int, 256, "envs per vmapped chunk on each device",
+                       positive=True, maximum=MAX_BATCH)
+    command.add_number(p, "--devices", int, 0, "JAX devices for MJX (0: all; on a CPU, one "
+                       "per core)", minimum=0, maximum=settings.DEVICES_MAX)
+    command.add_number(p, "--repeats", int, 2, "timed runs per engine, taken in turns; the "
+                       "best of each is kept", positive=True, maximum=100)
+    command.add_number(p, "--processes", int, 1, "N > 1: MJX alone on 1 process x 1 device, "
+                       "1 process x N devices and N processes x 1 device (jax.distributed "
+                       "on localhost), side by side", positive=True, maximum=64)
     p.add_argument("--json", default=None, help="write the figures to this JSON file")
     p.add_argument("--plot", default=None, help="draw steps/s against batch size to this PNG")
     p.add_argument("--mjx-only", action="store_true", help=argparse.SUPPRESS)
     command.add_console_flags(p)
     command.add_cluster_flags(p)
+    return p
+
+
+def checked(argv: Sequence[str] | None) -> tuple[argparse.Namespace, list[int]]:
+    """Parsed flags and batch sizes; UsageError on bad input (before JAX is imported)."""
+    command.check_stack()
+    p = parser()
     args = p.parse_args(argv)
-    args.sizes = args.sizes or ("1024" if args.profile else "64,256,1024,4096,8192")
-    try:
-        sizes = [int(x) for x in args.sizes.split(",") if x.strip()]
-    except ValueError:
-        sizes = []
+    sizes = list(args.sizes or ((1024,) if args.profile else (64, 256, 1024, 4096, 8192)))
     args.robots = [r.strip() for r in args.robot.split(",") if r.strip()]
     for robot in args.robots:
         if robot not in robots.with_job("has_bench"):
             raise command.UsageError(robots.unknown(robot))
     if len(args.robots) != 1 and not args.profile:
         raise command.UsageError("--robot: one robot, unless --profile")
-    if not sizes or min(sizes) < 1 or args.chunk < 1 or args.repeats < 1 or args.processes < 1:
-        raise command.UsageError("--sizes must be positive integers, --chunk, --repeats and "
-                                 "--processes positive")
     command.cluster_from(args)
-    problem = settings.device_problem(args.devices)
-    if problem:
-        raise command.UsageError(problem)
+    for problem in (settings.device_problem(args.devices),
+                    settings.memory_problem(max(sizes) * WORLD_BYTES,
+                                            f"a batch of {max(sizes):,} worlds")):
+        if problem:
+            raise command.UsageError(problem)
     for path in (args.json, args.plot):
         if path and not os.access(os.path.dirname(os.path.abspath(path)), os.W_OK):
             raise command.UsageError(f"cannot write {path!r}")

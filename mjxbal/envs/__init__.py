@@ -4,11 +4,16 @@
 Each env is a module here with a `make(**overrides)`, listed once in `ENVS`. Importing
 this package does not import JAX or MuJoCo (`PushTask` and `State` load on first use),
 so that the command lines can check their arguments in a fraction of a second before
-paying for those imports."""
+paying for those imports. It does check the installed versions of the coupled stack
+(`mjxbal.stack`): a mismatch raises ImportError naming it."""
 from __future__ import annotations
 
 import importlib
 from typing import Any
+
+from mjxbal import stack
+
+stack.require()   # a mismatched jax / mujoco / mujoco-mjx fails here, in one clear line
 
 ENVS: dict[str, str] = {
     "ars": "mjxbal.envs.ars",

@@ -41,6 +41,7 @@ def parser(robot: str) -> argparse.ArgumentParser:
 
 def checked(argv: Sequence[str] | None) -> tuple[str, argparse.Namespace, Any]:
     """(robot, parsed flags, resolved settings); UsageError on bad input."""
+    command.check_stack()
     robot = _robot(argv)
     args, settings = command.parse_settings(parser(robot), argv,
                                             robots.get(robot).study_settings,

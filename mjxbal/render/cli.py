@@ -4,11 +4,10 @@ sweep's own compiled code, two controllers side by side, written as MP4 or GIF."
 from __future__ import annotations
 
 import argparse
-import math
 import os
 from typing import Sequence
 
-from mjxbal import command, robots
+from mjxbal import command, robots, settings
 
 PROG = "python -m mjxbal.render"
 GL_HINT = ("set MUJOCO_GL=egl (a GPU driver or Mesa's EGL) or MUJOCO_GL=osmesa "
@@ -20,21 +19,24 @@ def parser() -> argparse.ArgumentParser:
                               "side by side, the push drawn as an arrow.")
     p.add_argument("--robot", default="ars",
                    help=f"one of: {', '.join(robots.with_job('sweep_settings'))} (default ars)")
-    p.add_argument("--direction", type=float, required=True, help="push direction, degrees")
-    p.add_argument("--impulse", type=float, default=None,
-                   help="N·s, on the sweep's grid (default: the largest impulse one "
-                        "controller survives and the other does not)")
+    command.add_number(p, "--direction", float, None, "push direction, degrees",
+                       minimum=-360.0, maximum=360.0, required=True)
+    command.add_number(p, "--impulse", float, None, "N·s, on the sweep's grid (default: the "
+                       "largest impulse one controller survives and the other does not)",
+                       positive=True, maximum=settings.IMPULSE_MAX)
     p.add_argument("--from", dest="sweep", default=None,
                    help="the sweep.json whose controllers to show (default results/<robot>/)")
     p.add_argument("--controllers", default="",
                    help="two of the sweep's controllers, comma-separated (default its first two)")
-    p.add_argument("--learner", type=int, default=None,
-                   help="which learner of a controller trained over seeds (default: the "
-                        "first whose outcomes differ from the other controller's there)")
+    command.add_number(p, "--learner", int, None, "which learner of a controller trained "
+                       "over seeds (default: the first whose outcomes differ from the other "
+                       "controller's there)", minimum=1, maximum=settings.RUNS_MAX)
     p.add_argument("--out", default=None,
                    help="the clip, .mp4 or .gif (default results/<robot>/push_<dir>_<J>.mp4)")
-    p.add_argument("--fps", type=float, default=25.0, help="frames per second (default 25)")
-    p.add_argument("--frames", type=int, default=0, help="at most this many frames (0: all)")
+    command.add_number(p, "--fps", float, 25.0, "frames per second", positive=True,
+                       maximum=240.0)
+    command.add_number(p, "--frames", int, 0, "at most this many frames (0: all)", minimum=0,
+                       maximum=100_000)
     p.add_argument("--size", default="400x320", help="one panel's WIDTHxHEIGHT in px")
     command.add_console_flags(p)
     return p
@@ -52,16 +54,13 @@ def _size(text: str) -> tuple[int, int]:
 
 def checked(argv: Sequence[str] | None) -> argparse.Namespace:
     """The parsed flags, every one checked before MuJoCo or JAX is imported."""
+    command.check_stack()
     args = parser().parse_args(argv)
     if args.robot not in robots.REGISTRY:
         raise command.UsageError(robots.unknown(args.robot))
     info = robots.get(args.robot)
     if info.sweep_settings is None:
         raise command.UsageError(info.no_sweep or f"robot {args.robot!r} has no push sweep")
-    if not math.isfinite(args.direction) or (args.impulse is not None and not args.impulse > 0):
-        raise command.UsageError("--direction must be finite and --impulse positive")
-    if (args.learner is not None and args.learner < 1) or args.frames < 0 or not args.fps > 0:
-        raise command.UsageError("--learner must be >= 1, --frames >= 0 and --fps > 0")
     args.size = _size(args.size)
     args.sweep = args.sweep or os.path.join("results", args.robot, "sweep.json")
     if not os.path.isfile(args.sweep):

@@ -11,6 +11,7 @@ import jax
 import numpy as np
 
 from mjxbal.files import write_npz
+from mjxbal.loops.rollout import Trace
 from mjxbal.runner.sweep import SweepResult
 
 
@@ -26,13 +27,14 @@ class SavedSweep:
 
 
 def save(path: str, result: SweepResult) -> None:
-    """Write `result`'s grid, survival and trained pytree to `path` (atomically). The
+    """Write `result`'s grid, each controller's survival and trained pytree to `path` (atomically). The
     pytree's structure is kept as a pickled `PyTreeDef`: restoring it needs mjxbal
     importable, and, like any pickle, a file from a source one trusts."""
     leaves, treedef = jax.tree.flatten(result.shared)
     arrays = {"directions_deg": result.directions_deg, "impulses": result.impulses,
               "treedef": np.frombuffer(pickle.dumps(treedef), np.uint8)}
-    arrays |= {f"survived/{c}": np.asarray(t.survived) for c, t in result.outcomes.items()}
+    arrays |= {f"survived/{c}": np.asarray(t.survived) for c, t in result.outcomes.items()
+               if isinstance(t, Trace)}   # a spec may return per-cell numbers beside them
     arrays |= {f"shared/{i}": np.asarray(x) for i, x in enumerate(leaves)}
     write_npz(path, arrays)
 

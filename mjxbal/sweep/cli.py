@@ -43,6 +43,7 @@ def _robot(argv: Sequence[str] | None) -> str:
 
 def checked(argv: Sequence[str] | None) -> tuple[str, argparse.Namespace, Any]:
     """(robot, parsed flags, resolved settings); UsageError on bad input."""
+    command.check_stack()
     robot = _robot(argv)
     args, settings = command.parse_settings(parser(robot), argv,
                                             robots.get(robot).sweep_settings,

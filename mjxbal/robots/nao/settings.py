@@ -3,7 +3,16 @@ from __future__ import annotations
 
 import dataclasses
 
-from mjxbal.settings import GridSettings, device_problem, flag, memory_problem
+from mjxbal.settings import (
+    EPISODES_MAX,
+    RUNS_MAX,
+    GridSettings,
+    device_problem,
+    devices_flag,
+    flag,
+    memory_problem,
+    seed_flag,
+)
 
 PARTS = ("paper", "soles", "variants")
 RUN_BYTES = 8 << 20  # one DQN run's replay memory, nets and Adam state, generously
@@ -14,12 +23,15 @@ class NaoSweepSettings(GridSettings):
     """The grid, the DQN runs trained before it, and the horizon a push must be
     survived for."""
 
-    resolution: float = flag(0.1, "impulse step, N·s", positive=True)
-    max_impulse: float = flag(3.0, "largest impulse tried, N·s", positive=True)
-    episodes: int = flag(100, "DQN training episodes per seed (the paper's)", positive=True)
-    seeds: int = flag(8, "DQN runs trained", positive=True)
-    horizon: float = flag(3.0, "seconds the robot must stay up after the push", positive=True)
-    train_steps: int = flag(6000, "control-step budget per DQN run", positive=True)
+    resolution: float = flag(0.1, "impulse step, N·s", positive=True, maximum=100.0)
+    max_impulse: float = flag(3.0, "largest impulse tried, N·s", positive=True, maximum=100.0)
+    episodes: int = flag(100, "DQN training episodes per seed (the paper's)", positive=True,
+                         maximum=EPISODES_MAX)
+    seeds: int = flag(8, "DQN runs trained", positive=True, maximum=RUNS_MAX)
+    horizon: float = flag(3.0, "seconds the robot must stay up after the push", positive=True,
+                          maximum=600.0)
+    train_steps: int = flag(6000, "control-step budget per DQN run", positive=True,
+                            maximum=100_000_000)
     segment: int = 500  # control steps per checkpointed training piece
 
     def extra_problems(self) -> list[str]:
@@ -32,13 +44,13 @@ class NaoSweepSettings(GridSettings):
 class NaoStudySettings:
     """The paper's runs and the studies past it (README, "The nao experiments")."""
 
-    seeds: int = flag(32, "DQN runs per setting", positive=True)
-    episodes: int = flag(100, "training episodes per run", positive=True)
-    max_steps: int = flag(6000, "control-step budget per run", positive=True)
+    seeds: int = flag(32, "DQN runs per setting", positive=True, maximum=RUNS_MAX)
+    episodes: int = flag(100, "training episodes per run", positive=True, maximum=EPISODES_MAX)
+    max_steps: int = flag(6000, "control-step budget per run", positive=True,
+                          maximum=100_000_000)
     parts: tuple[str, ...] = flag(PARTS, "what to run", choices=PARTS)
-    seed: int = flag(0, "random seed")
-    devices: int = flag(0, "JAX devices to spread the runs over (0: all; on a CPU, one "
-                        "per core)", minimum=0)
+    seed: int = seed_flag()
+    devices: int = devices_flag()
     segment: int = 500          # control steps per checkpointed training piece
     starts: int = 4             # nudged starts per greedy evaluation
     eval_steps: int = 200       # the paper's Figure 7: 200 actions, 17.2 s
