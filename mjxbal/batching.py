@@ -3,9 +3,13 @@ and on each device `lax.map` over vmapped chunks.
 
 A single huge vmap of an MJX step is slow on the CPU and, with jaxlib 0.10.0-0.10.2,
 can deadlock (batched LAPACK waits on the thread pool it runs in; jax#36927). Chunks
-keep memory bounded and the per-call batch moderate; rows are independent, so outcomes
-do not depend on the chunk size or the number of devices, and values only to float32
-round-off (XLA may fuse a differently shaped share differently).
+keep memory bounded and the per-call batch moderate. Rows are independent: on one
+device a row's values do not depend on the chunk size (bitwise, with XLA compiling
+without fused multiply-adds: `devices.exact_arithmetic`). A program split over several
+devices is compiled apart and may round differently, which a learner can turn into
+another trajectory (seen on darwin's hip learners: one row in six parted after ~150
+control steps), so across device counts evaluation outcomes are equal and learned ones
+are equal where no learner's state flips on round-off.
 """
 from __future__ import annotations
 

@@ -10,7 +10,18 @@ after `import jax`, or set it themselves. Importing this module does not import 
 from __future__ import annotations
 
 import os
+import platform
 import re
+import sys
+
+# XLA:CPU may contract a multiply and an add into one fused multiply-add where it
+# vectorises a loop, but not in the loop's scalar remainder, so a row's last bits would
+# depend on how many rows are batched with it (the vmap width: the chunk size).
+# Compiled for AVX, without FMA, a row is the same bits at any width from 2 rows up
+# (measured for every robot; one row alone is another program), so a learner cannot turn
+# a chunk size's round-off into another trajectory. A program split over several
+# devices still may round apart (see `batching`). Measured: the same bench speed.
+EXACT_FLAG = "--xla_cpu_max_isa=AVX"
 
 
 def host_cores() -> int:
@@ -32,6 +43,41 @@ def use_cpu_cores(count: int = 0) -> bool:
         jax.config.update("jax_num_cpu_devices", count or host_cores())
     except RuntimeError:   # the backends have started: the count is what it is
         return False
+    return True
+
+
+def backends_started() -> bool:
+    """Whether JAX's backends have started (after which XLA_FLAGS and the CPU device
+    count no longer take effect), asked through the public config: changing the device
+    count is refused once they have, and is undone at once when it is not. Without JAX
+    imported they have not (and JAX is not imported to ask)."""
+    if "jax" not in sys.modules:
+        return False
+    import jax
+
+    now = jax.config.jax_num_cpu_devices
+    try:
+        jax.config.update("jax_num_cpu_devices", 1 if now != 1 else 2)
+    except RuntimeError:
+        return True
+    jax.config.update("jax_num_cpu_devices", now)
+    return False
+
+
+def exact_arithmetic() -> bool:
+    """Compile without fused multiply-adds (`EXACT_FLAG` added to XLA_FLAGS, x86-64
+    only), so that a row of a batch is the same bits whatever the batch's width;
+    before JAX's backends start (the command lines call it first, `import mjxbal.envs`
+    too). MJXBAL_EXACT=0, or an XLA_FLAGS that sets `xla_cpu_max_isa` itself, leaves the
+    flags alone. Returns whether the flag is in force."""
+    flags = os.environ.get("XLA_FLAGS", "")
+    if "xla_cpu_max_isa" in flags:
+        return EXACT_FLAG in flags
+    if os.environ.get("MJXBAL_EXACT", "1") == "0" or platform.machine() not in ("x86_64", "AMD64"):
+        return False
+    if backends_started():
+        return False
+    os.environ["XLA_FLAGS"] = f"{flags} {EXACT_FLAG}".strip()
     return True
 
 
@@ -66,5 +112,6 @@ def start(requested: int = 0, cores: int = 0) -> int:
     """For the command-line entry points, before any JAX work: one CPU device per core
     (`cores` of them; 0: this host's), then check `requested` (0: all) against what JAX
     sees. Returns the devices to use; raises ValueError with a one-line reason."""
+    exact_arithmetic()
     use_cpu_cores(cores or host_cores())
     return resolve(requested)

@@ -9,7 +9,12 @@ import pytest
 # imported, which collection does before any test module could set it.
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from mjxbal import compile_cache  # noqa: E402
+from mjxbal import compile_cache, devices  # noqa: E402
+
+# XLA:CPU without fused multiply-adds, as the command lines and `import mjxbal.envs` ask
+# (`devices.exact_arithmetic`): set before any test starts JAX, and inherited by the
+# subprocesses the tests run.
+devices.exact_arithmetic()
 
 # One persistent XLA compilation cache for this test session, shared with the sweep
 # subprocesses, so that a program compiled once is not compiled again.
