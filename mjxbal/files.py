@@ -42,6 +42,11 @@ def write_csv(path: str, rows: Sequence[dict[str, Any]]) -> None:
     atomic_write(path, buf.getvalue().encode())
 
 
+def write_text(path: str, text: str) -> None:
+    """`text` (UTF-8) to `path`, atomically."""
+    atomic_write(path, text.encode())
+
+
 def write_json(path: str, payload: dict[str, Any]) -> None:
     atomic_write(path, (json.dumps(payload, indent=2) + "\n").encode())
 

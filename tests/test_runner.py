@@ -128,3 +128,35 @@ def test_a_kill_during_a_save_leaves_the_previous_save_to_resume_from(tmp_path, 
     assert len(left) == 2   # the newest save, and the unrecorded one the kill left behind
     np.testing.assert_array_equal(np.asarray(back.restore("carry", {"x": jnp.zeros(4)})["x"]),
                                   np.arange(4.0) + 20)
+
+
+def scoped_job(runner):
+    """The toy job twice, once per scope: the pieces of one must not be taken for the
+    other's."""
+    with runner.scope("first"):
+        a = toy_job(runner)
+    with runner.scope("second"):
+        b = toy_job(runner)
+    return a, b
+
+
+def test_scoped_pieces_resume_each_in_their_own_scope(tmp_path):
+    stamp = ({"job": "scoped"}, {"mjxbal": "test"})
+    (want, _), _ = scoped_job(Runner(Checkpoint(str(tmp_path / "full"), *stamp, False),
+                                     lambda *_: None))
+    seen = []
+
+    def kill_in_second_scope(msg):
+        seen.append(msg)
+        if sum("segment 2/5" in m for m in seen) == 2:
+            raise Killed(msg)
+
+    with pytest.raises(Killed):
+        scoped_job(Runner(Checkpoint(str(tmp_path / "cut"), *stamp, False),
+                          kill_in_second_scope))
+    lines = []
+    (a, _), (b, _) = scoped_job(Runner(Checkpoint(str(tmp_path / "cut"), *stamp, True),
+                                       lines.append))
+    assert float(a["x"]) == float(b["x"]) == float(want["x"])
+    resumed = [ln for ln in lines if ln.startswith("resumed after segment")]
+    assert resumed == ["resumed after segment 4/5", "resumed after segment 2/5"], lines

@@ -5,8 +5,9 @@ runs the rest, to the result of the uninterrupted job. Progress (`mjxbal.console
 timing are kept here, outside jit."""
 from __future__ import annotations
 
+import contextlib
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import jax
@@ -36,10 +37,24 @@ class Runner:
         self.compile_s = 0.0
         self.run_s = 0.0
         self.programs: dict[str, dict[str, float]] = {}   # what -> seconds by phase
+        self.prefix = ""   # put before every piece's name (`scope`)
+
+    @contextlib.contextmanager
+    def scope(self, name: str) -> Iterator["Runner"]:
+        """Within it, every piece's checkpoint item and program is named `name.<its
+        name>`: the same job run once per reading (`runner.readings`) keeps each run's
+        pieces apart, and resumes each where it stopped."""
+        outer = self.prefix
+        self.prefix = f"{outer}{name}."
+        try:
+            yield self
+        finally:
+            self.prefix = outer
 
     def compile(self, fn: Callable[..., Any], *args: Any, what: str = "program") -> Any:
         """`jax.jit(fn)` traced, lowered and compiled for `args`, each phase timed (in
         `programs[what]`; XLA's compile is the part the persistent cache can skip)."""
+        what = self.prefix + what
         t0 = time.perf_counter()
         traced = jax.jit(fn).trace(*args)
         t1 = time.perf_counter()
@@ -54,12 +69,16 @@ class Runner:
         return compiled
 
     def _done(self, name: str) -> dict[str, Any]:
-        found = self.ckpt.get(name) if self.ckpt else None
+        found = self.ckpt.get(self.prefix + name) if self.ckpt else None
         return found or {"pieces": 0, "finished": False}
 
     def _save(self, name: str, item: str, tree: Any, pieces: int, finished: bool) -> None:
         if self.ckpt:
-            self.ckpt.save(item, tree, **{name: {"pieces": pieces, "finished": finished}})
+            self.ckpt.save(self.prefix + item, tree,
+                           **{self.prefix + name: {"pieces": pieces, "finished": finished}})
+
+    def _restore(self, item: str, like: Any) -> Any:
+        return self.ckpt.restore(self.prefix + item, like)
 
     def _timed(self, fn: Callable[..., Any], *args: Any) -> tuple[Any, float]:
         t0 = time.perf_counter()
@@ -77,7 +96,7 @@ class Runner:
         item `name` after each segment; a resumed job restores it and goes on."""
         done = self._done(name)
         if done["pieces"]:
-            carry = self.ckpt.restore(name, carry)
+            carry = self._restore(name, carry)
             self.log(f"resumed after {what} {done['pieces']}/{count}")
         if done["finished"]:
             return carry
@@ -111,7 +130,7 @@ class Runner:
         outputs = []
         if first:  # the saved blocks' shapes, from tracing alone (only a resume needs them)
             like = jax.eval_shape(fn, shared, *take(*spans[0]))
-            outputs = [self.ckpt.restore(f"{name}_{b}", like) for b in range(first)]
+            outputs = [self._restore(f"{name}_{b}", like) for b in range(first)]
             self.log(f"resumed after {what} {first}/{len(spans)}")
         if first < len(spans):
             self.log(f"compiling {what}s ({len(spans)} of {size} rows) ...")
