@@ -167,7 +167,7 @@ def test_whiteboard_normal_force_reads_the_press():
     """Native MuJoCo on the whiteboard model: held 2 cm off the board the sensor reads
     little along the board's normal (0.43 N measured here: the arm settling under friction
     loss, not a contact); pushed 1 cm into it, 6.7 N; 2 cm, 8.4 N."""
-    from mjxbal.envs.arm_whiteboard import BOARD_X, pitch_ik
+    from mjxbal.envs.arm.whiteboard import BOARD_X, pitch_ik
     from mjxbal.envs.base import asset_path
 
     m = mujoco.MjModel.from_xml_path(asset_path("arm_whiteboard.xml"))

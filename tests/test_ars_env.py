@@ -128,7 +128,7 @@ def test_mjx_matches_native_mujoco_for_one_second(ars_env, rollout, standing, ac
     for k in range(n_ctrl * env.n_substeps):
         d.ctrl[:] = np.asarray(_ctrl_fn(env)(mjx.put_data(m, d), jnp.int32(action)))
         d.xfrc_applied[:] = 0.0
-        d.xfrc_applied[env.trunk, :3] = np.asarray(push_force(push, jnp.int32(k), env.dt))
+        d.xfrc_applied[env.trunk, :3] = np.asarray(push_force(push, jnp.int32(k), env.sim_dt))
         mujoco.mj_step(m, d)
         if (k + 1) % env.n_substeps == 0:
             q_native.append(d.qpos.copy())

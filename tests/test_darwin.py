@@ -11,9 +11,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from mjxbal.envs import darwin_gait as gait
 from mjxbal.envs.base import asset_path
-from mjxbal.envs.darwin_gait import GaitParams
+from mjxbal.envs.darwin import gait
+from mjxbal.envs.darwin.gait import GaitParams
 
 pytestmark = pytest.mark.timeout(600)
 
@@ -73,8 +73,8 @@ def walked():
     """10 s of the gait alone on flat ground, and standing still on a 10 degree board:
     per step the accelerometer pitch, the torso's true pitch and the walked distance."""
     from mjxbal import envs
-    from mjxbal.envs.darwin import DarwinTask
-    from mjxbal.envs.darwin_terrain import Terrain
+    from mjxbal.envs.darwin.env import DarwinTask
+    from mjxbal.envs.darwin.terrain import Terrain
     env = envs.make("darwin", episode_time=10.0)
     tasks = jax.vmap(lambda s, sc, tilt: DarwinTask.make(
         gait=GaitParams(step_length=s, scale=sc), terrain=Terrain.board(tilt)))(
@@ -97,7 +97,7 @@ def walked():
 def test_gait_walks_forward_for_ten_seconds_without_falling(walked):
     env, out = walked
     assert out["failed"][0, -1] == 0 and out["nonfinite"][0, -1] == 0
-    speed = (out["distance"][0, -1] - out["distance"][0, 0]) / (10.0 - env.control_dt)
+    speed = (out["distance"][0, -1] - out["distance"][0, 0]) / (10.0 - env.dt)
     nominal = gait.stride_speed(GaitParams(step_length=0.02))
     assert 0.5 * nominal < speed < 1.2 * nominal      # measured: 0.9 x nominal
 
@@ -114,8 +114,8 @@ def test_mjx_matches_native_mujoco_on_the_gait_closed_loop():
     """0.3 s of walking from the stance, the gait's feedback reading each simulator's own
     gyro: the same joint trajectory to within 5 mrad."""
     from mjxbal import envs
-    from mjxbal.envs.darwin import DarwinTask
-    from mjxbal.envs.darwin_terrain import mocap_poses
+    from mjxbal.envs.darwin.env import DarwinTask
+    from mjxbal.envs.darwin.terrain import mocap_poses
     env = envs.make("darwin")
     task = DarwinTask.make(gait=GaitParams(step_length=0.02))
     start = env.reset(jax.random.PRNGKey(0), task)
@@ -132,9 +132,9 @@ def test_mjx_matches_native_mujoco_on_the_gait_closed_loop():
     mujoco.mj_forward(m, d)
     targets = jax.jit(lambda t, g: env._targets(
         env.robot._rest.replace(sensordata=g), t, task, offset))
-    max_move = env.config.servo_speed * env.dt
+    max_move = env.config.servo_speed * env.sim_dt
     for k in range(60):
-        target = np.asarray(targets(jnp.float32(k * env.dt), jnp.asarray(d.sensordata,
+        target = np.asarray(targets(jnp.float32(k * env.sim_dt), jnp.asarray(d.sensordata,
                                                                           jnp.float32)))
         d.ctrl[:] += np.clip(target - d.ctrl, -max_move, max_move)
         mujoco.mj_step(m, d)
@@ -145,7 +145,7 @@ def test_mjx_matches_native_mujoco_on_the_gait_closed_loop():
 
 
 def test_welded_feet_stay_put_while_the_hips_turn_the_body():
-    from mjxbal.envs.darwin import DarwinTask
+    from mjxbal.envs.darwin.env import DarwinTask
     from mjxbal.robots.darwin import learning
     env = learning.learning_env("hip", 50)
     task = DarwinTask.make(gait=GaitParams(scale=0.0))
@@ -203,11 +203,11 @@ def test_learning_falls_and_points_upright():
     from mjxbal.runner.pieces import Runner
     out = learning.learn(Runner(None, log=lambda *a: None), jax.random.PRNGKey(0), 8, 100, 0,
                          200, 100, 8, 1)
-    lengths = out["hip_lengths"]
+    lengths = out.hip_lengths
     assert lengths[:, -10:].mean() < 0.35 * lengths[:, :10].mean()
     assert lengths[:, -10:].mean() < 3 * learning.optimal_steps()
-    often = (out["visits"] >= 10) & learning.inner_states()[None, :]
-    assert learning.pointing_share(out["tables"], often) > 0.9
+    often = (out.visits >= 10) & learning.inner_states()[None, :]
+    assert learning.pointing_share(out.tables, often) > 0.9
 
 
 @pytest.mark.slow

@@ -51,6 +51,7 @@ SCRIPT = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(420)
 def test_one_and_two_devices_give_the_same_numbers():
     env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2")
@@ -58,3 +59,67 @@ def test_one_and_two_devices_give_the_same_numbers():
                        capture_output=True, text=True, timeout=400, env=env)
     assert r.returncode == 0, r.stderr[-3000:]
     assert r.stdout.strip().endswith("ok")
+
+
+# Every robot's tiny run, learning included, at two chunk sizes and (but darwin) on one
+# device against two (forced host) devices. XLA compiles without fused multiply-adds
+# (`devices.exact_arithmetic`), so on one device every row is the same bits at any chunk
+# size, and the tables, the training counts and the learned outcomes must be equal, not
+# close. Darwin runs on one device both times: a program split over two devices rounds
+# differently, and one of its hip learners in six parts from the other after ~150
+# control steps (see `batching`).
+RUNS = {
+    "ars": (["mjxbal.sweep", "--robot", "ars", "--directions", "4", "--resolution", "8",
+             "--max-impulse", "32", "--episodes", "3", "--envs", "8", "--seeds", "2",
+             "--seed", "5"], "--chunk", ("8", "3"), ("1", "2")),
+    "nao": (["mjxbal.sweep", "--robot", "nao", "--directions", "2", "--resolution", "0.1",
+             "--max-impulse", "0.2", "--seeds", "3", "--episodes", "3"], "--chunk", ("8", "2"),
+            ("1", "2")),
+    "darwin": (["mjxbal.sweep", "--robot", "darwin", "--seeds", "3", "--trials", "2",
+                "--directions", "2", "--resolution", "0.5", "--max-impulse", "1.0"],
+               "--chunk", ("8", "2"), ("1", "1")),
+    "hoap2": (["mjxbal.sweep", "--robot", "hoap2", "--directions", "2", "--resolution", "1.0",
+               "--max-impulse", "2.0"], "--chunk", ("8", "3"), ("1", "2")),
+    "arm": (["mjxbal.experiments", "arm", "--parts", "hammer", "--seeds", "3", "--episodes",
+             "40", "--train-steps", "6000"], None, (None, None), ("1", "2")),
+}
+TIMINGS = ("wall", "compile", "per_s", "timings", "programs", "versions")
+SETTINGS = {"devices", "processes", "chunk"}
+
+
+def _kept(key):
+    return not (key.endswith("_s") or key in SETTINGS or any(w in key for w in TIMINGS))
+
+
+def _stable(tree):
+    """The result without its timings and the settings that name devices or chunks."""
+    if isinstance(tree, dict):
+        return {k: _stable(v) for k, v in tree.items() if _kept(k)}
+    if isinstance(tree, list):
+        return [_stable(x) for x in tree]
+    return tree
+
+
+def _result(out):
+    import json
+
+    files = sorted(p for p in out.glob("*.json") if p.name != "readings.json")
+    return {p.name: _stable(json.loads(p.read_text())) for p in files}
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(1500)
+@pytest.mark.parametrize("robot", list(RUNS))
+def test_a_tiny_run_gives_one_result_across_chunk_sizes_and_devices(robot, tmp_path):
+    args, chunk_flag, chunks, device_counts = RUNS[robot]
+    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2")
+    found = []
+    for i, (devices, chunk) in enumerate(zip(device_counts, chunks, strict=True)):
+        out = tmp_path / f"run{i}"
+        extra = [chunk_flag, chunk] if chunk_flag else []
+        r = subprocess.run([sys.executable, "-m", *args, *extra, "--devices", devices,
+                            "--out", str(out)], capture_output=True, text=True, timeout=1400,
+                           env=env)
+        assert r.returncode == 0, r.stderr[-3000:]
+        found.append(_result(out))
+    assert found[0] == found[1]

@@ -12,8 +12,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from mjxbal.envs import hoap2_arm
 from mjxbal.envs.base import asset_path
+from mjxbal.envs.hoap2 import arm as hoap2_arm
 
 pytestmark = pytest.mark.timeout(600)
 PULL_RATE = 3.0   # N/s
@@ -27,7 +27,7 @@ def _cli(*args, timeout=120):
 def test_model_matches_spec():
     """25 actuated joints at +-9 N.m, about 7 kg and 0.5 m, four force sensors per sole,
     the sponge's two passive joints, the chest's mass."""
-    from mjxbal.envs.hoap2_model import stance_qpos
+    from mjxbal.envs.hoap2.model import stance_qpos
     m = mujoco.MjModel.from_xml_path(asset_path("hoap2.xml"))
     assert m.nu == 25 and m.nv == 6 + 25 + 2
     assert np.allclose(m.actuator_ctrlrange, [[-9, 9]] * 25)
@@ -51,7 +51,7 @@ def test_sole_sensors_and_physics_match_native_mujoco():
     steps under the same torques end in the same state."""
     from mjxbal import physics
     from mjxbal.envs import base
-    from mjxbal.envs.hoap2_model import stance_qpos
+    from mjxbal.envs.hoap2.model import stance_qpos
     m, mx = base.load_model("hoap2.xml")
     d = mujoco.MjData(m)
     d.qpos[:] = stance_qpos(m)
@@ -98,18 +98,18 @@ def standing():
     """One program: no push; a small and a large push forward; a steady pull forward
     and backward on the hand, each with the ankle strategy alone and with the hip."""
     from mjxbal import envs
-    from mjxbal.envs.hoap2 import Hoap2Task
+    from mjxbal.envs.hoap2.env import Hoap2Task
     from mjxbal.envs.push import PushTask
     from mjxbal.loops.rollout import constant, rollout
     env = envs.make("hoap2", episode_time=5.0)
     impulse = jnp.array([0.0, 0.5, 4.0, 0, 0, 0, 0])
-    hip = jnp.array([1.0, 1.0, 1.0, 0.0, 1.0, 0.0, 1.0])
+    hip = jnp.array([1, 1, 1, 0, 1, 0, 1], jnp.int32)   # the action: 1 = ankle + hip
     pull = jnp.zeros((7, 3)).at[3:5, 0].set(PULL_RATE).at[5:7, 0].set(-PULL_RATE)
-    tasks = jax.vmap(lambda i, h, p: Hoap2Task.make(push=PushTask.make(0.0, i, 0.2, 0.1),
-                                                    hip=h, pull=p))(impulse, hip, pull)
-    run = jax.jit(jax.vmap(lambda t: rollout(env, constant(0), jax.random.PRNGKey(0), t,
-                                             env.max_steps, keep_steps=True)))
-    return env, jax.device_get(run(tasks))
+    tasks = jax.vmap(lambda i, p: Hoap2Task.make(push=PushTask.make(0.0, i, 0.2, 0.1),
+                                                 pull=p))(impulse, pull)
+    run = jax.jit(jax.vmap(lambda t, h: rollout(env, constant(h), jax.random.PRNGKey(0), t,
+                                                env.max_steps, keep_steps=True)))
+    return env, jax.device_get(run(tasks, hip))
 
 
 def test_standing_still_and_small_push_survive_large_push_falls(standing):
@@ -124,7 +124,7 @@ def test_hip_strategy_holds_a_larger_steady_pull(standing):
     """A forward pull on the hand growing at 3 N/s: ankle + hip holds more before the
     fall than the ankle strategy alone, and only that run switches to the hip."""
     env, tr = standing
-    held = tr.end_step * env.control_dt * PULL_RATE
+    held = tr.end_step * env.dt * PULL_RATE
     assert tr.failed[3] == 1 and tr.failed[4] == 1
     assert held[4] > held[3] + 0.5
     assert tr.metrics["peak_hip_weight"][3] == 0.0 and tr.metrics["peak_hip_weight"][4] > 0.9
@@ -134,9 +134,9 @@ def test_force_estimated_from_the_feet_matches_a_steady_pull(standing):
     """A pull away from the (far) board on the hand acts like the board's push: while
     it is slow and small, the force estimated from the feet alone is the pull."""
     env, tr = standing
-    k = int(1.0 / env.control_dt)            # 3 N after 1 s
+    k = int(1.0 / env.dt)            # 3 N after 1 s
     estimate = tr.obs[5, k, 4]
-    assert estimate == pytest.approx(PULL_RATE * k * env.control_dt, rel=0.2)
+    assert estimate == pytest.approx(PULL_RATE * k * env.dt, rel=0.2)
 
 
 @pytest.mark.parametrize("args", [

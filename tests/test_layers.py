@@ -1,7 +1,7 @@
 """The import graph, read from the code: layers from the bottom (infrastructure; envs
 and agents, neither importing the other; loops; runner; robots; command lines), each
-importing only layers below it; no command line imports another. And the env contract:
-each robot's env meets `envs.contract.Env`, its State carries the metrics it declares."""
+importing only layers below it; no command line imports another; no file imports a file
+that imports it back; and nothing robot-specific at the top of `envs/`."""
 import ast
 import pathlib
 
@@ -9,7 +9,7 @@ import pytest
 
 PACKAGE = pathlib.Path(__file__).resolve().parents[1] / "mjxbal"
 INFRA = {"files", "settings", "command", "console", "cluster", "devices", "batching", "compile_cache",
-         "physics", "stack"}
+         "physics", "stack", "registry"}
 LAYER = {"envs": 1, "agents": 1, "loops": 2, "runner": 3, "robots": 4, "render": 5,
          "sweep": 5, "experiments": 5, "bench": 5}
 CLIS = {"sweep", "experiments", "bench", "render"}
@@ -43,8 +43,8 @@ MODULES = sorted(p for p in PACKAGE.rglob("*.py"))
 def test_each_module_imports_only_layers_below(path):
     me = part_of(path)
     level = 0 if me in INFRA else LAYER.get(me)
-    if level is None:  # mjxbal/__init__.py
-        assert imports(path) == set()
+    if level is None:  # mjxbal/__init__.py: mjxbal.make, through envs (imported when called)
+        assert imports(path) <= {"envs"}
         return
     for other in imports(path) - {me, "__version__"}:
         other_level = 0 if other in INFRA else LAYER[other]
@@ -55,16 +55,47 @@ def test_each_module_imports_only_layers_below(path):
         assert not (me in CLIS and other in CLIS), f"CLI {me} imports CLI {other}"
 
 
-@pytest.mark.parametrize("robot", ["ars", "nao", "arm", "arm_whiteboard"])
-def test_envs_meet_the_contract(robot):
-    import jax
+def _local_imports(path: pathlib.Path) -> set[pathlib.Path]:
+    """The mjxbal modules `path` imports (as files)."""
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        names = []
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("mjxbal"):
+            names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+        elif isinstance(node, ast.Import):
+            names = [a.name for a in node.names if a.name.startswith("mjxbal")]
+        for name in names:
+            parts = name.split(".")[1:]
+            if not parts:
+                continue
+            rel = pathlib.Path(*parts)
+            for cand in (PACKAGE / rel.with_suffix(".py"), PACKAGE / rel / "__init__.py"):
+                if cand.is_file() and cand != path:
+                    found.add(cand)
+    return found
 
-    from mjxbal import envs
-    from mjxbal.envs.contract import Env
 
-    env = envs.make(robot)
-    assert isinstance(env, Env)
-    state = jax.eval_shape(env.reset, jax.random.PRNGKey(0), env.default_task())
-    assert set(state.metrics) == set(env.metric_names)
-    assert state.obs.shape == (env.observation_size,)
-    assert env.n_substeps * float(env.mj_model.opt.timestep) == pytest.approx(env.control_dt)
+def test_no_import_cycle():
+    graph = {p: _local_imports(p) for p in MODULES}
+
+    def reach(start):
+        seen, todo = set(), [start]
+        while todo:
+            for nxt in graph.get(todo.pop(), ()):
+                if nxt not in seen:
+                    seen.add(nxt)
+                    todo.append(nxt)
+        return seen
+
+    for p in MODULES:
+        if p.name != "__init__.py":   # a package's face hands names on
+            assert p not in reach(p), f"{p.relative_to(PACKAGE)} imports itself back"
+
+
+def test_top_of_envs_is_robot_free():
+    from mjxbal import registry
+
+    top = {p.stem for p in (PACKAGE / "envs").glob("*.py")}
+    assert top == {"__init__", "contract", "base", "push", "capture"}
+    for robot in registry.ROBOTS:
+        assert (PACKAGE / "envs" / robot / "__init__.py").is_file()

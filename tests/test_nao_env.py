@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from mjxbal.agents import adhoc
-from mjxbal.envs import base, nao_sole
+from mjxbal.envs import base
+from mjxbal.envs.nao import sole as nao_sole
 from mjxbal.envs.push import PushTask
 
 pytestmark = pytest.mark.timeout(300)
@@ -137,7 +138,7 @@ def test_mjx_matches_native_mujoco(nao_env):
 
     d = mujoco.MjData(m)
     start = np.asarray(s.data.qpos), np.asarray(s.data.qvel), np.full(m.nu, 1.5708)
-    max_move = env.config.shoulder_speed * env.dt
+    max_move = env.config.shoulder_speed * env.sim_dt
     for i, tgt in enumerate(np.asarray(targets)):
         d.qpos[:], d.qvel[:], d.ctrl[:] = start
         for _ in range(env.n_substeps):

@@ -7,7 +7,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from mjxbal.envs.nao import ARMS_DOWN
+from mjxbal.envs.nao.env import ARMS_DOWN
 from mjxbal.loops.rollout import Trace
 from mjxbal.robots.nao import report
 from mjxbal.robots.nao.study import SOLES, Group
@@ -33,7 +33,7 @@ def fake_group(rng, labels, snapshots=False):
         episodes_done=np.full(rows, EPISODES), env_steps=np.full(rows, 700),
         snapshot_steps=(500, 1000), snapshot_reached=np.ones((rows, K), bool))
     picked = sum(lab == "eps0=1.0" for lab in labels)
-    return Group(env=SimpleNamespace(control_dt=0.086), labels=labels, runs=runs,
+    return Group(env=SimpleNamespace(dt=0.086), labels=labels, runs=runs,
                  greedy=fake_trace(rng, (rows, STARTS)),
                  snapshots=fake_trace(rng, (picked, K, STARTS)) if snapshots else None,
                  seconds=1.0)

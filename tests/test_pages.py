@@ -26,7 +26,7 @@ def commands(text: str) -> list[list[str]]:
 
 
 def test_every_robot_has_a_page_linked_from_the_readme():
-    assert set(PAGES) == set(robots.REGISTRY)
+    assert set(PAGES) == set(robots.names())
     readme = (ROOT / "README.md").read_text()
     for name in PAGES:
         assert f"experiments/{name}/README.md" in readme, name

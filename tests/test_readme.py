@@ -29,3 +29,23 @@ def test_readme_example_runs_and_is_reproducible(capsys):
     assert float(np.abs(np.asarray(q_again)).sum()) > 0, "the table learned something"
     held = np.asarray(namespace["evaluate"](q_again, False).survived)
     assert held[0] == 1.0, "a 10 N·s forward push is survived with the arms held"
+
+
+def _block(marker: str) -> str:
+    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+    found = [b for b in blocks if marker in b]
+    assert found, f"README has a python example with {marker!r}"
+    return found[0]
+
+
+@pytest.mark.timeout(400)
+def test_readme_env_example_runs_as_written(capsys):
+    """Make an env, read its action spec and dt, jit and vmap reset/step, and get the
+    one-line error for a wrong action."""
+    namespace: dict = {}
+    exec(compile(_block("mjxbal.make(\"nao\")"), str(README), "exec"), namespace)
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("Discrete(n=2") and "0.086" in out[0]
+    assert out[1].startswith("(16, 3)")
+    assert out[2].startswith("nao: a discrete action is one integer in 0..1")
+    assert float(namespace["state"].done.max()) == 0.0

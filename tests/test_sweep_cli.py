@@ -116,6 +116,7 @@ def test_tiny_sweep_end_to_end(tiny_full):
     assert not [f for f in os.listdir(out) if f.startswith(".tmp-")], "no temp files left"
 
 
+@pytest.mark.slow  # the cell's own program: another compile
 @pytest.mark.timeout(300)
 def test_a_clip_replays_the_sweeps_own_cell(tiny_full):
     """`python -m mjxbal.render --from`: the sweep's controllers on one of its cells,
@@ -175,6 +176,7 @@ def test_killed_sweep_resumes_to_the_same_table(tmp_path, tiny_full):
     assert (full / "sweep.csv").read_text() == (cut / "sweep.csv").read_text()
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(600)
 def test_killed_in_evaluation_resumes_and_damage_is_refused(tmp_path, tiny_full):
     """Killed after its first block of pushes, a sweep resumes there (training restored,
@@ -207,16 +209,11 @@ def test_killed_in_evaluation_resumes_and_damage_is_refused(tmp_path, tiny_full)
     assert rows(cut) == rows(full)
 
 
-@pytest.mark.timeout(400)
-def test_two_devices_give_the_one_device_table(tmp_path, tiny_full):
-    """The push grid sharded over two (forced host) devices gives the same table."""
+@pytest.mark.timeout(120)
+def test_more_devices_than_the_host_gives_are_refused(tmp_path):
+    """(That one and two devices give one table is `test_devices`'s slow check.)"""
     two = {"XLA_FLAGS": "--xla_force_host_platform_device_count=2"}
-    both = tmp_path / "two"
-    r = run_sweep(*TINY, "--devices", "2", "--out", str(both), timeout=300, env=two)
-    assert r.returncode == 0, r.stderr[-3000:]
-    assert "on 2 device" in r.stderr
-    assert rows(both) == rows(tiny_full[0])
-    r = run_sweep(*TINY, "--devices", "3", "--out", str(both), env=two)
+    r = run_sweep(*TINY, "--devices", "3", "--out", str(tmp_path / "x"), env=two)
     assert r.returncode == 2 and "this host can give 2" in r.stderr
 
 
@@ -246,7 +243,7 @@ def test_command_lines_check_arguments_before_importing_jax():
     """Bad input is answered at once: the CLIs and `mjxbal.envs` import JAX and MuJoCo
     only after their arguments passed (a JAX + MuJoCo import is ~3 s here)."""
     code = ("import sys, mjxbal.sweep.cli, mjxbal.experiments.cli, mjxbal.bench.cli, mjxbal.envs;"
-            "from mjxbal import robots; [robots.get(n) for n in robots.REGISTRY];"
+            "from mjxbal import robots; [robots.get(n) for n in robots.names()];"
             "print(sorted(m for m in ('jax', 'mujoco') if m in sys.modules))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and r.stdout.strip() == "[]", r.stdout + r.stderr

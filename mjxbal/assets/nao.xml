@@ -18,7 +18,7 @@
 
   Contact: only the two rounded soles touch the floor (thickest point 1.6 cm, under the
   standing centre of mass; each sole is a sphere for its sharply curved side plus a thin
-  convex mesh for its flatter side: see mjxbal/envs/nao_sole.py, which wrote the numbers).
+  convex mesh for its flatter side: see mjxbal/envs/nao/sole.py, which wrote the numbers).
   Integrator: explicit Euler.  With implicitfast, MJX and native MuJoCo disagree (5 mrad in
   one control period) whenever a servo saturates, as they treat the damping derivative of
   a force-clamped actuator differently; the servo's damping is small, so Euler is stable.

@@ -9,7 +9,7 @@ import json
 import os
 
 from mjxbal import command
-from mjxbal.bench.cli import bench_size
+from mjxbal.bench.throughput import bench_size
 
 
 def _cluster_rates(args: argparse.Namespace, sizes: list[int], folder: str) -> list[dict]:

@@ -19,6 +19,7 @@ from mujoco.mjx._src import forward as fwd
 from mujoco.mjx._src.types import IntegratorType
 
 from mjxbal import physics
+from mjxbal.envs.contract import Env
 
 Stage = Callable[[Any, Any], Any]
 
@@ -70,7 +71,7 @@ def _best_time(fn: Callable[[], Any], repeats: int) -> float:
     return best
 
 
-def standing_batch(env: Any, batch: int, settle_steps: int = 10) -> Any:
+def standing_batch(env: Env, batch: int, settle_steps: int = 10) -> Any:
     """`batch` worlds of `env` after `settle_steps` control steps of action 0 from its
     default task's start (standing, contacts made), as batched mjx Data."""
     task = env.default_task()
@@ -84,7 +85,7 @@ def standing_batch(env: Any, batch: int, settle_steps: int = 10) -> Any:
     return jax.jit(jax.vmap(settle))(keys)
 
 
-def mjx_stages(env: Any, batch: int, repeats: int = 5) -> dict[str, float]:
+def mjx_stages(env: Env, batch: int, repeats: int = 5) -> dict[str, float]:
     """Microseconds per world-step of each MJX stage (and the whole step, "step"),
     vmapped over `batch` worlds on the default device; each compiled and timed alone."""
     m, d = env.model, standing_batch(env, batch)
@@ -101,7 +102,7 @@ def mjx_stages(env: Any, batch: int, repeats: int = 5) -> dict[str, float]:
     return out
 
 
-def _env_step(env: Any, batch: int, repeats: int) -> float:
+def _env_step(env: Env, batch: int, repeats: int) -> float:
     """Microseconds per physics step of the env's whole control step (its substeps,
     push, controller, features and reward), vmapped over `batch` worlds."""
     task = env.default_task()
@@ -163,7 +164,7 @@ def table(robot: str, batch: int, mjx: dict[str, float], native: dict[str, float
     return "\n".join(lines)
 
 
-def profile(robot: str, env: Any, batch: int, n_control: int) -> dict[str, Any]:
+def profile(robot: str, env: Env, batch: int, n_control: int) -> dict[str, Any]:
     """Both profiles of `robot`'s env at `batch`, as a JSON-ready dict with the table."""
     mjx = mjx_stages(env, batch)
     native = native_stages(env.mj_model, n_control, env.n_substeps)

@@ -1,47 +1,40 @@
-"""Robot environments: `make(name)` returns an env that meets `contract.Env`, with pure
-`reset(key, task)` and `step(state, action, task)`.
+"""Robot environments, one package per robot (`envs/<name>/`), beside what they share:
+`contract` (the `Env` base every env subclasses, its `State`, action specs and step
+template), `base` (model loading, physics substeps, centre-of-mass kinematics, floor
+gaps), `push` (the push task) and `capture` (the capture-point bound).
 
-Each env is a module here with a `make(**overrides)`, listed once in `ENVS`. Importing
-this package does not import JAX or MuJoCo (`PushTask` and `State` load on first use),
-so that the command lines can check their arguments in a fraction of a second before
-paying for those imports. It does check the installed versions of the coupled stack
-(`mjxbal.stack`): a mismatch raises ImportError naming it."""
+`make(name, **config)` (also `mjxbal.make`) builds any env of the one registry
+(`mjxbal.registry`). Importing this package does not import JAX or MuJoCo (`PushTask`,
+`State` and `Env` load on first use), so that the command lines can check their
+arguments in a fraction of a second before paying for those imports. It does check the
+installed versions of the coupled stack (`mjxbal.stack`): a mismatch raises ImportError
+naming it; and, unless JAX has started already, it compiles XLA:CPU without fused
+multiply-adds (`devices.exact_arithmetic`: a row's result is then the same bits at any
+batch width, chunk or device count; MJXBAL_EXACT=0 leaves XLA as it is)."""
 from __future__ import annotations
 
-import importlib
 from typing import Any
 
-from mjxbal import stack
+from mjxbal import devices, registry, stack
 
 stack.require()   # a mismatched jax / mujoco / mujoco-mjx fails here, in one clear line
-
-ENVS: dict[str, str] = {
-    "ars": "mjxbal.envs.ars",
-    "nao": "mjxbal.envs.nao",
-    "arm": "mjxbal.envs.arm",
-    "arm_whiteboard": "mjxbal.envs.arm_whiteboard",
-    "darwin": "mjxbal.envs.darwin",
-    "hoap2": "mjxbal.envs.hoap2",
-}
-ROBOTS: tuple[str, ...] = tuple(ENVS)
+devices.exact_arithmetic()   # rows the same bits at any batch width (see `devices`)
 
 
 def make(name: str, **config: Any) -> Any:
-    """Build the env of robot `name`; keyword arguments override its config fields,
-    e.g. `make("ars", episode_time=3.0)`."""
-    if name not in ENVS:
-        raise ValueError(f"unknown robot {name!r}; known: {', '.join(ROBOTS)}")
-    return importlib.import_module(ENVS[name]).make(**config)
+    """Build env `name` (see `mjxbal.registry.env_names()`); keyword arguments override
+    its config's fields, e.g. `make("ars", episode_time=3.0)`."""
+    return registry.make(name, **config)
 
 
 def __getattr__(name: str) -> Any:
     if name == "PushTask":
         from mjxbal.envs.push import PushTask
         return PushTask
-    if name in ("State", "Env"):
+    if name in ("State", "Env", "Discrete", "Box"):
         from mjxbal.envs import contract
         return getattr(contract, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-__all__ = ["ENVS", "ROBOTS", "Env", "PushTask", "State", "make"]
+__all__ = ["Box", "Discrete", "Env", "PushTask", "State", "make"]

@@ -108,8 +108,3 @@ def floor_gap(data: mjx.Data, geom_ids: jax.Array, geom_type: jax.Array,
     half = jnp.where(geom_type == int(mujoco.mjtGeom.mjGEOM_CAPSULE), geom_size[:, 1], 0.0)
     axis_z = data.geom_xmat[geom_ids][:, 2, 2]
     return data.geom_xpos[geom_ids][:, 2] - jnp.abs(axis_z) * half - radius
-
-
-def is_finite(data: mjx.Data) -> jax.Array:
-    """True when the physics state holds no NaN or Inf."""
-    return jnp.isfinite(data.qpos).all() & jnp.isfinite(data.qvel).all()

@@ -3,7 +3,7 @@ for one run or a sharded group of runs, and the greedy rollout of a trained net.
 
 The env is any `envs.contract.Env` with discrete actions; `task` is its per-episode
 task (the same every episode of a run); `params` are always network weights.
-An ended episode restarts inside the scan from a fresh reset state. Once
+An ended episode restarts inside the scan from a fresh reset state (`autoreset`). Once
 `max_episodes` episodes have ended the run freezes (every later step is a masked
 no-op; only the replay memory, never read again, is left unmasked), so that runs
 vmapped over seeds and `eps0` each see exactly `max_episodes` episodes although their
@@ -27,6 +27,8 @@ from flax import struct
 from mjxbal.agents import dqn
 from mjxbal.agents.dqn import DQNConfig, DQNState
 from mjxbal.batching import sharded_vmap, tree_where
+from mjxbal.envs.contract import Env
+from mjxbal.loops.autoreset import auto_reset
 from mjxbal.loops.rollout import Policy, Trace, memoryless, rollout
 
 
@@ -73,7 +75,7 @@ class TrainCarry:
     last_loss: jax.Array
 
 
-def _train_step(env: Any, config: DQNConfig, task: Any, snap_at: jax.Array,
+def _train_step(env: Env, config: DQNConfig, task: Any, snap_at: jax.Array,
                 max_episodes: int, c: TrainCarry, key: jax.Array) -> TrainCarry:
     """One control step: act, step the env, learn, record, restart the episode if it
     ended."""
@@ -97,7 +99,7 @@ def _train_step(env: Any, config: DQNConfig, task: Any, snap_at: jax.Array,
         return jnp.where(hit.reshape(hit.shape + (1,) * new.ndim), new[None], old)
 
     snapshots = jax.tree.map(snap, c.snapshots, agent.params)
-    env_state = jax.lax.cond(done, lambda: env.reset(k_reset, task), lambda: nxt)
+    env_state, _ = auto_reset(env, nxt, k_reset, task)
     last_loss = jnp.where(agent.updates > c.agent.updates, loss, c.last_loss)
     return c.replace(env_state=env_state, agent=agent, env_steps=env_steps,
                      episodes_done=c.episodes_done + done.astype(jnp.int32),
@@ -105,7 +107,7 @@ def _train_step(env: Any, config: DQNConfig, task: Any, snap_at: jax.Array,
                      last_loss=last_loss)
 
 
-def train_start(env: Any, config: DQNConfig, key: jax.Array, eps0: Any, task: Any,
+def train_start(env: Env, config: DQNConfig, key: jax.Array, eps0: Any, task: Any,
                 max_episodes: int, snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> TrainCarry:
     """A fresh learner at the start of its first episode. `eps0` is a `dqn.Hyper` or
     the exploration rate of episode 0 (every other hyperparameter from `config`)."""
@@ -123,7 +125,7 @@ def train_start(env: Any, config: DQNConfig, key: jax.Array, eps0: Any, task: An
         last_loss=jnp.full((), jnp.nan, jnp.float32))
 
 
-def train_segment(env: Any, config: DQNConfig, carry: TrainCarry, task: Any, num_steps: int,
+def train_segment(env: Env, config: DQNConfig, carry: TrainCarry, task: Any, num_steps: int,
                   max_episodes: int, snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> TrainCarry:
     """`num_steps` more control steps (masked no-ops once `max_episodes` episodes have
     ended). Step t draws its randomness from `fold_in(loop_key, t)`, so a run split into
@@ -158,7 +160,7 @@ def train_result(carry: TrainCarry, snapshot_steps: tuple[int, ...] = SNAPSHOT_S
                   snapshot_reached=reached, snapshot_steps=tuple(snapshot_steps))
 
 
-def train_dqn(env: Any, config: DQNConfig, key: jax.Array, eps0: Any, task: Any,
+def train_dqn(env: Env, config: DQNConfig, key: jax.Array, eps0: Any, task: Any,
               num_steps: int, max_episodes: int,
               snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> DQNRun:
     """Train a fresh DQN on `env` (with `task`, the same every episode) for `num_steps`
@@ -176,7 +178,7 @@ def greedy_policy(config: DQNConfig, params: Any) -> Policy:
     return memoryless(lambda obs: dqn.greedy(config, params, obs))
 
 
-def greedy_rollout(env: Any, config: DQNConfig, params: Any, key: jax.Array, task: Any,
+def greedy_rollout(env: Env, config: DQNConfig, params: Any, key: jax.Array, task: Any,
                    num_steps: int, keep_steps: bool = True) -> Trace:
     """The greedy policy of the net `params` for `num_steps` control steps from
     `env.reset(key, task)` (see `rollout.rollout`)."""
@@ -184,7 +186,7 @@ def greedy_rollout(env: Any, config: DQNConfig, params: Any, key: jax.Array, tas
 
 
 # ---- groups of runs: one sharded, vmapped program, run in segments ---------------------
-def group_start(env: Any, config: DQNConfig, task: Any, max_episodes: int, rows: int,
+def group_start(env: Env, config: DQNConfig, task: Any, max_episodes: int, rows: int,
                 devices: int = 0, snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> Any:
     """A function (keys (rows,), hypers: a batched `dqn.Hyper`) -> the batched carry of
     `rows` fresh runs, spread over `devices` JAX devices (0: all)."""
@@ -193,7 +195,7 @@ def group_start(env: Any, config: DQNConfig, task: Any, max_episodes: int, rows:
     return sharded_vmap(one, rows, devices)
 
 
-def group_segment(env: Any, config: DQNConfig, task: Any, num_steps: int, max_episodes: int,
+def group_segment(env: Env, config: DQNConfig, task: Any, num_steps: int, max_episodes: int,
                   rows: int, devices: int = 0,
                   snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> Any:
     """A function batched carry -> the carry `num_steps` control steps later, every run

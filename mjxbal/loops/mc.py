@@ -21,6 +21,8 @@ from mjxbal.agents import montecarlo, qlearning
 from mjxbal.agents.discretise import Discretiser
 from mjxbal.agents.montecarlo import MCConfig
 from mjxbal.batching import sharded_vmap, tree_where
+from mjxbal.envs.contract import Env
+from mjxbal.loops.autoreset import auto_reset
 
 VISITS = 128  # (state, action) runs remembered per episode: a ring that keeps the latest,
               # the ones nearest the reward (the earliest have returns discounted most)
@@ -56,7 +58,7 @@ class TrainCarry:
     episodes: Episodes
 
 
-def train_start(env: Any, disc: Discretiser, key: jax.Array, task: Any, max_episodes: int,
+def train_start(env: Env, disc: Discretiser, key: jax.Array, task: Any, max_episodes: int,
                 q_init: float = 0.0) -> TrainCarry:
     """A fresh run at the start of its first episode, the table filled with `q_init`."""
     k_env, k_loop = jax.random.split(key)
@@ -94,7 +96,7 @@ def _record(c: TrainCarry, nxt: Any, done: jax.Array, success: jax.Array) -> Epi
                     values={m: put(v, nxt.metrics[m]) for m, v in e.values.items()})
 
 
-def _train_step(env: Any, disc: Discretiser, config: MCConfig, task: Any, success_metric: str,
+def _train_step(env: Env, disc: Discretiser, config: MCConfig, task: Any, success_metric: str,
                 streak: int, live: jax.Array, c: TrainCarry, key: jax.Array) -> TrainCarry:
     """One control step: act, remember the visit, step; at an episode's end update the
     table along the visits, record the episode and restart."""
@@ -112,14 +114,14 @@ def _train_step(env: Any, disc: Discretiser, config: MCConfig, task: Any, succes
     run = jnp.where(done, jnp.where(success, c.streak + 1, 0), c.streak)
     learned = jnp.where((c.learned_at < 0) & done & (run >= streak), c.episodes_done + 1,
                         c.learned_at)
-    restart = jax.lax.cond(done, lambda: env.reset(k_reset, task), lambda: nxt)
+    restart, _ = auto_reset(env, nxt, k_reset, task, ended=done)
     return c.replace(q=q, env_state=restart, episodes=_record(c, nxt, done, success),
                      episodes_done=c.episodes_done + done.astype(jnp.int32),
                      previous_reward=jnp.where(done, nxt.reward, c.previous_reward),
                      streak=run, learned_at=learned, visits=jnp.where(done, 0, c.visits))
 
 
-def train_segment(env: Any, disc: Discretiser, config: MCConfig, carry: TrainCarry, task: Any,
+def train_segment(env: Env, disc: Discretiser, config: MCConfig, carry: TrainCarry, task: Any,
                   num_steps: int, max_episodes: int, success_metric: str, streak: int = 100,
                   stop_when_learned: bool = True) -> TrainCarry:
     """`num_steps` more control steps, masked no-ops once the run is over. Step t draws
@@ -143,14 +145,14 @@ def train_segment(env: Any, disc: Discretiser, config: MCConfig, carry: TrainCar
 
 
 # ---- groups of runs: one sharded, vmapped program, run in segments ---------------------
-def group_start(env: Any, disc: Discretiser, max_episodes: int, rows: int, devices: int = 0,
+def group_start(env: Env, disc: Discretiser, max_episodes: int, rows: int, devices: int = 0,
                 q_init: float = 0.0) -> Any:
     """A function (keys (rows,), tasks (rows, ...)) -> the batched carry of fresh runs."""
     one = functools.partial(train_start, env, disc, max_episodes=max_episodes, q_init=q_init)
     return sharded_vmap(one, rows, devices)
 
 
-def group_segment(env: Any, disc: Discretiser, config: MCConfig, num_steps: int,
+def group_segment(env: Env, disc: Discretiser, config: MCConfig, num_steps: int,
                   max_episodes: int, success_metric: str, rows: int, devices: int = 0,
                   streak: int = 100) -> Any:
     """A function (batched carry, tasks) -> the carry `num_steps` control steps later."""

@@ -17,7 +17,9 @@ from mjxbal.agents import mirror_q, qlearning
 from mjxbal.agents.discretise import Discretiser
 from mjxbal.agents.mirror_q import Mirror
 from mjxbal.agents.qlearning import QLearningConfig
-from mjxbal.batching import DEFAULT_CHUNK, on_every_device, sharded_vmap, tree_where
+from mjxbal.batching import DEFAULT_CHUNK, on_every_device, sharded_vmap
+from mjxbal.envs.contract import Env
+from mjxbal.loops.autoreset import auto_reset
 from mjxbal.loops.qlearning import TaskFn, TrainStats, tally
 from mjxbal.loops.rollout import Policy, memoryless
 
@@ -25,18 +27,17 @@ from mjxbal.loops.rollout import Policy, memoryless
 @struct.dataclass
 class GroupCarry:
     """The learners' tables and visit counts (learners, states, actions), every env's
-    state, task, start state and running return, and the totals."""
+    state, task and running return, and the totals."""
 
     q: jax.Array
     visits: jax.Array
     state: Any
-    start: Any
     task: Any
     ret: jax.Array
     stats: TrainStats
 
 
-def group_init(env: Any, disc: Discretiser, key: jax.Array, task_fn: TaskFn,
+def group_init(env: Env, disc: Discretiser, key: jax.Array, task_fn: TaskFn,
                learners: int, envs_each: int, q_init: float = 0.0) -> GroupCarry:
     """`learners` tables filled with `q_init`, `envs_each` envs per learner at their
     reset state with fresh tasks (env e acts for learner e // envs_each)."""
@@ -47,7 +48,7 @@ def group_init(env: Any, disc: Discretiser, key: jax.Array, task_fn: TaskFn,
     shape = (learners, disc.num_states, env.num_actions)
     zero = jnp.zeros((), jnp.float32)
     return GroupCarry(q=jnp.full(shape, q_init, jnp.float32), visits=jnp.zeros(shape),
-                      state=start, start=start, task=task, ret=jnp.zeros(n, jnp.float32),
+                      state=start, task=task, ret=jnp.zeros(n, jnp.float32),
                       stats=TrainStats(zero, zero, zero, zero))
 
 
@@ -63,11 +64,11 @@ def _learn(disc: Discretiser, mirror: Mirror, config: QLearningConfig, learner: 
     return learn
 
 
-def group_segment(env: Any, disc: Discretiser, mirror: Mirror, config: QLearningConfig,
+def group_segment(env: Env, disc: Discretiser, mirror: Mirror, config: QLearningConfig,
                   carry: GroupCarry, key: jax.Array, task_fn: TaskFn, num_steps: int,
                   chunk_size: int = DEFAULT_CHUNK, devices: int = 0) -> GroupCarry:
     """`num_steps` control steps of every learner's envs; an ended episode restarts at
-    once from its start state with a new task. The physics is spread over `devices`;
+    once (`auto_reset`) with a new task. The physics is spread over `devices`;
     the table update sees every env's transition, in env order, on every device."""
     learners = carry.q.shape[0]
     n = carry.ret.shape[0]
@@ -87,8 +88,10 @@ def group_segment(env: Any, disc: Discretiser, mirror: Mirror, config: QLearning
         q, visits, stats, ret = learn(c.q, c.visits, c.stats, c.ret, c.state.obs, a,
                                       nxt.reward, nxt.obs, nxt.failed, ended)
         new_task = jax.vmap(task_fn)(jax.random.split(k_new, n))
-        return GroupCarry(q=q, visits=visits, state=tree_where(ended, c.start, nxt),
-                          start=c.start, task=tree_where(ended, new_task, c.task), ret=ret,
+        reset_keys = jax.random.split(jax.random.fold_in(k_new, 1), n)
+        state, task = jax.vmap(lambda s, k, t, m: auto_reset(env, s, k, t, m))(
+            nxt, reset_keys, c.task, new_task)
+        return GroupCarry(q=q, visits=visits, state=state, task=task, ret=ret,
                           stats=stats), None
 
     carry, _ = jax.lax.scan(body, carry, jax.random.split(key, num_steps))

@@ -1,8 +1,9 @@
 """Tabular Q-learning on an env (`envs.contract.Env` with discrete actions): many envs
 acting on one shared Q-table, and the table's greedy evaluation through `rollout`.
 
-Episode ends are handled inside `lax.scan` by restoring a start state, so a whole
-training run is one XLA program; `train_init` / `train_segment` run it in pieces.
+Episode ends are handled inside `lax.scan` by `autoreset.auto_reset` (a fresh episode
+with a new task), so a whole training run is one XLA program; `train_init` /
+`train_segment` run it in pieces.
 """
 from __future__ import annotations
 
@@ -15,8 +16,9 @@ from flax import struct
 from mjxbal.agents import qlearning
 from mjxbal.agents.discretise import Discretiser
 from mjxbal.agents.qlearning import QLearningConfig
-from mjxbal.batching import DEFAULT_CHUNK, on_every_device, sharded_vmap, tree_where
-from mjxbal.envs.contract import Mirrored
+from mjxbal.batching import DEFAULT_CHUNK, on_every_device, sharded_vmap
+from mjxbal.envs.contract import Env, Mirrored
+from mjxbal.loops.autoreset import auto_reset
 from mjxbal.loops.rollout import Policy, Trace, constant, either, memoryless, rollout
 
 TaskFn = Callable[[jax.Array], Any]  # key -> a fresh episode's task
@@ -35,12 +37,11 @@ class TrainStats:
 @struct.dataclass
 class TrainCarry:
     """Everything a training run carries from one segment to the next: the Q-table,
-    each env's state, task, start state and running return, and the totals.
+    each env's state, task and running return, and the totals.
     It is a pytree of arrays, so it can be checkpointed and resumed."""
 
     q: jax.Array
     state: Any
-    start: Any
     task: Any
     ret: jax.Array
     stats: TrainStats
@@ -59,7 +60,7 @@ def tally(stats: TrainStats, ret: jax.Array, reward: jax.Array, terminal: jax.Ar
     return stats, jnp.where(ended, 0.0, ret)
 
 
-def train_init(env: Any, disc: Discretiser, key: jax.Array, task_fn: TaskFn,
+def train_init(env: Env, disc: Discretiser, key: jax.Array, task_fn: TaskFn,
                num_envs: int, q: jax.Array | None = None, q_init: float = 0.0) -> TrainCarry:
     """`num_envs` envs at their reset state with fresh tasks, and a Q-table
     (`q`, or a new one filled with `q_init`; see `qlearning.init`)."""
@@ -69,18 +70,18 @@ def train_init(env: Any, disc: Discretiser, key: jax.Array, task_fn: TaskFn,
     task = jax.vmap(task_fn)(jax.random.split(k_task, num_envs))
     start = jax.vmap(env.reset)(jax.random.split(k_init, num_envs), task)
     zero = jnp.zeros((), jnp.float32)
-    return TrainCarry(q=q, state=start, start=start, task=task,
+    return TrainCarry(q=q, state=start, task=task,
                       ret=jnp.zeros(num_envs, jnp.float32),
                       stats=TrainStats(zero, zero, zero, zero))
 
 
-def train_segment(env: Any, disc: Discretiser, config: QLearningConfig, carry: TrainCarry,
+def train_segment(env: Env, disc: Discretiser, config: QLearningConfig, carry: TrainCarry,
                   key: jax.Array, task_fn: TaskFn, num_steps: int,
                   chunk_size: int = DEFAULT_CHUNK, mirror: bool = True,
                   devices: int = 0) -> TrainCarry:
     """`num_steps` control steps of Q-learning for every env of `carry`, all acting on
-    one shared Q-table. An ended episode restarts at once from its start state with
-    a new task from `task_fn(key)`. With `mirror` and an env that is `Mirrored` (a
+    one shared Q-table. An ended episode restarts at once (`auto_reset`) with a new
+    task from `task_fn(key)`. With `mirror` and an env that is `Mirrored` (a
     symmetry of the robot), every transition also updates the table as its mirror image.
     The env steps are spread over `devices` JAX devices (0: all); the table update sees
     every env's transition, in env order."""
@@ -116,15 +117,16 @@ def train_segment(env: Any, disc: Discretiser, config: QLearningConfig, carry: T
         q, stats, ret = learn_everywhere(c.q, c.stats, c.ret, c.state.obs, a, nxt.reward,
                                          nxt.obs, nxt.failed, ended)
         new_task = jax.vmap(task_fn)(jax.random.split(k_new, num_envs))
-        return TrainCarry(q=q, state=tree_where(ended, c.start, nxt), start=c.start,
-                          task=tree_where(ended, new_task, c.task), ret=ret,
-                          stats=stats), None
+        reset_keys = jax.random.split(jax.random.fold_in(k_new, 1), num_envs)
+        state, task = jax.vmap(lambda s, k, t, n: auto_reset(env, s, k, t, n))(
+            nxt, reset_keys, c.task, new_task)
+        return TrainCarry(q=q, state=state, task=task, ret=ret, stats=stats), None
 
     carry, _ = jax.lax.scan(body, carry, jax.random.split(key, num_steps))
     return carry
 
 
-def train_q(env: Any, disc: Discretiser, config: QLearningConfig, key: jax.Array,
+def train_q(env: Env, disc: Discretiser, config: QLearningConfig, key: jax.Array,
             task_fn: TaskFn, num_envs: int, num_steps: int,
             q: jax.Array | None = None, chunk_size: int = DEFAULT_CHUNK,
             mirror: bool = True, q_init: float = 0.0,
@@ -153,7 +155,7 @@ def table_or_baseline(q: jax.Array, disc: Discretiser, use_q: jax.Array) -> Poli
     return either(use_q, greedy_policy(q, disc), constant(0))
 
 
-def evaluate(env: Any, disc: Discretiser, q: jax.Array, use_q: jax.Array, tasks: Any,
+def evaluate(env: Env, disc: Discretiser, q: jax.Array, use_q: jax.Array, tasks: Any,
              key: jax.Array, q_per_row: bool = False,
              chunk_size: int = DEFAULT_CHUNK, devices: int = 0) -> Trace:
     """One `env.max_steps` episode of `table_or_baseline` for every row of the batched

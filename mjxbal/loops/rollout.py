@@ -19,6 +19,7 @@ import jax.numpy as jnp
 from flax import struct
 
 from mjxbal.batching import tied, tree_where
+from mjxbal.envs.contract import Env
 
 
 def _no_memory(obs: jax.Array) -> tuple:
@@ -92,7 +93,7 @@ class Trace:
         return 1.0 - self.failed
 
 
-def rollout(env: Any, policy: Policy, key: jax.Array, task: Any, num_steps: int,
+def rollout(env: Env, policy: Policy, key: jax.Array, task: Any, num_steps: int,
             keep_steps: bool = False) -> Trace:
     """`num_steps` control steps of `policy` from `env.reset(key, task)`, without
     restarting after the episode ends. The policy's keys are drawn from `key` too."""

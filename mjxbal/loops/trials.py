@@ -20,6 +20,8 @@ from mjxbal.agents import qlearning
 from mjxbal.agents.discretise import Discretiser
 from mjxbal.agents.qlearning import QLearningConfig
 from mjxbal.batching import tree_where
+from mjxbal.envs.contract import Env
+from mjxbal.loops.autoreset import auto_reset
 from mjxbal.loops.rollout import Policy
 
 TaskFn = Callable[[jax.Array], Any]       # key -> a fresh trial's task
@@ -42,7 +44,7 @@ class TrialCarry:
     visits: jax.Array         # (num_states,) int32: steps taken from each state
 
 
-def trials_start(env: Any, q: jax.Array, key: jax.Array, task_fn: TaskFn,
+def trials_start(env: Env, q: jax.Array, key: jax.Array, task_fn: TaskFn,
                  max_trials: int) -> TrialCarry:
     """A learner with table `q` at the start of its first trial."""
     k_task, k_reset, k_run = jax.random.split(key, 3)
@@ -54,7 +56,7 @@ def trials_start(env: Any, q: jax.Array, key: jax.Array, task_fn: TaskFn,
                       visits=jnp.zeros(q.shape[0], jnp.int32))
 
 
-def trials_segment(env: Any, disc: Discretiser, config: QLearningConfig, carry: TrialCarry,
+def trials_segment(env: Env, disc: Discretiser, config: QLearningConfig, carry: TrialCarry,
                    num_steps: int, task_fn: TaskFn, goal: GoalFn, max_trial_steps: int,
                    actions: Sequence[int] | None = None) -> TrialCarry:
     """`num_steps` control steps of epsilon-greedy Q-learning; a learner that has run
@@ -77,10 +79,8 @@ def trials_segment(env: Any, disc: Discretiser, config: QLearningConfig, carry: 
         lengths = jnp.where(ended, c.lengths.at[slot].set(steps), c.lengths)
         reached_rec = jnp.where(ended, c.reached.at[slot].set(reached.astype(jnp.float32)),
                                 c.reached)
-        new_task = task_fn(k_task)
-        fresh = env.reset(k_reset, new_task)
-        out = TrialCarry(q=q, state=tree_where(ended, fresh, nxt),
-                         task=tree_where(ended, new_task, c.task), key=key,
+        state, task = auto_reset(env, nxt, k_reset, c.task, task_fn(k_task), ended)
+        out = TrialCarry(q=q, state=state, task=task, key=key,
                          trial=c.trial + ended.astype(jnp.int32),
                          steps=jnp.where(ended, 0, steps), lengths=lengths,
                          reached=reached_rec, visits=c.visits.at[s].add(1))

@@ -8,10 +8,10 @@ import os
 from typing import Sequence
 
 from mjxbal import command, robots, settings
+from mjxbal.render.gl import gl_problem
 
 PROG = "python -m mjxbal.render"
-GL_HINT = ("set MUJOCO_GL=egl (a GPU driver or Mesa's EGL) or MUJOCO_GL=osmesa "
-           "(Mesa's software renderer)")
+
 
 
 def parser() -> argparse.ArgumentParser:
@@ -56,7 +56,7 @@ def checked(argv: Sequence[str] | None) -> argparse.Namespace:
     """The parsed flags, every one checked before MuJoCo or JAX is imported."""
     command.check_stack()
     args = parser().parse_args(argv)
-    if args.robot not in robots.REGISTRY:
+    if args.robot not in robots.names():
         raise command.UsageError(robots.unknown(args.robot))
     info = robots.get(args.robot)
     if info.sweep_settings is None:
@@ -73,32 +73,6 @@ def checked(argv: Sequence[str] | None) -> argparse.Namespace:
             raise command.UsageError(f"--out {args.out!r}: the clip must end in .mp4 or .gif")
         command.check_writable(os.path.dirname(os.path.abspath(args.out)))
     return args
-
-
-PROBE = ("import mujoco; m = mujoco.MjModel.from_xml_string('<mujoco/>'); "
-         "r = mujoco.Renderer(m, 16, 16); r.update_scene(mujoco.MjData(m)); r.render()")
-
-
-def gl_problem() -> str:
-    """Why MuJoCo cannot draw here (one line naming MUJOCO_GL), or "" if it can. The
-    probe runs in a child process: a GL back end that cannot start may abort its process
-    rather than raise."""
-    import subprocess
-    import sys
-
-    if "DISPLAY" not in os.environ and "WAYLAND_DISPLAY" not in os.environ:
-        os.environ.setdefault("MUJOCO_GL", "egl")
-    backend = os.environ.get("MUJOCO_GL", "glfw")
-    try:
-        probe = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True,
-                               timeout=60)
-    except subprocess.TimeoutExpired:
-        return f"cannot draw with MUJOCO_GL={backend} (no GL context within 60 s); {GL_HINT}"
-    if probe.returncode == 0:
-        return ""
-    lines = [ln for ln in probe.stderr.strip().splitlines() if ln.strip()]
-    reason = lines[-1].strip() if lines else f"exit code {probe.returncode}"
-    return f"cannot draw with MUJOCO_GL={backend} ({reason[:160]}); {GL_HINT}"
 
 
 def main(argv: Sequence[str] | None = None) -> int:

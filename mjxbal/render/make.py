@@ -9,7 +9,7 @@ import mujoco
 
 from mjxbal import command
 from mjxbal.render import episode, frames, video
-from mjxbal.render.cli import GL_HINT
+from mjxbal.render.gl import GL_HINT
 
 
 def _names(sweep: episode.Sweep, asked: str) -> tuple[str, str]:

@@ -1,6 +1,7 @@
-"""The robot registry: each robot is a package (`mjxbal.robots.<name>` for the robots
-shipped here) listed once in `REGISTRY`, whose `__init__` (JAX-free) holds its
-`RobotInfo`, and whose modules the command lines load by name when they need them:
+"""What is done with each robot: a package per robot (`mjxbal.robots.<name>` for the
+robots shipped here), named by the one registry (`mjxbal.registry.ROBOTS[name].package`),
+whose `__init__` (JAX-free) holds its `RobotInfo`, and whose modules the command lines
+load by name when they need them:
 
 - `sweep.py`: `make_spec(settings) -> runner.sweep.SweepSpec` (for `python -m mjxbal.sweep`);
 - `study.py`: `run(settings, runner) -> result` and `report.py`: `write(result, out_dir,
@@ -9,7 +10,7 @@ shipped here) listed once in `REGISTRY`, whose `__init__` (JAX-free) holds its
   `python -m mjxbal.bench`).
 
 Importing this package, or a robot's `RobotInfo`, does not import JAX. Code of your own
-can add a robot of its own package with `REGISTRY["name"] = "my_package.my_robot"`
+adds a robot of its own package with `mjxbal.registry.register(Robot(...))`
 (CONTRIBUTING.md walks through one)."""
 from __future__ import annotations
 
@@ -17,13 +18,7 @@ import dataclasses
 import importlib
 from types import ModuleType
 
-REGISTRY: dict[str, str] = {
-    "ars": "mjxbal.robots.ars",
-    "nao": "mjxbal.robots.nao",
-    "arm": "mjxbal.robots.arm",
-    "darwin": "mjxbal.robots.darwin",
-    "hoap2": "mjxbal.robots.hoap2",
-}
+from mjxbal import registry
 
 
 @dataclasses.dataclass(frozen=True)
@@ -40,17 +35,17 @@ class RobotInfo:
 
 
 def names() -> tuple[str, ...]:
-    return tuple(REGISTRY)
+    return tuple(registry.ROBOTS)
 
 
 def unknown(name: str) -> str:
-    return f"unknown robot {name!r}; known: {', '.join(REGISTRY)}"
+    return f"unknown robot {name!r}; known: {', '.join(registry.ROBOTS)}"
 
 
 def _package(name: str) -> str:
-    if name not in REGISTRY:
+    if name not in registry.ROBOTS:
         raise ValueError(unknown(name))
-    return REGISTRY[name]
+    return registry.ROBOTS[name].package
 
 
 def get(name: str) -> RobotInfo:
@@ -65,4 +60,4 @@ def part(name: str, module: str) -> ModuleType:
 
 def with_job(job: str) -> tuple[str, ...]:
     """The robots that have `job` ("sweep_settings", "study_settings" or "has_bench")."""
-    return tuple(n for n in REGISTRY if getattr(get(n), job))
+    return tuple(n for n in registry.ROBOTS if getattr(get(n), job))

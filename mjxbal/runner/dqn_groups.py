@@ -9,11 +9,12 @@ import jax
 import numpy as np
 
 from mjxbal.agents.dqn import DQNConfig
+from mjxbal.envs.contract import Env
 from mjxbal.loops import dqn as dqn_loop
 from mjxbal.runner.pieces import Runner
 
 
-def train_dqn_group(runner: Runner, env: Any, config: DQNConfig, hypers: Any, key: jax.Array,
+def train_dqn_group(runner: Runner, env: Env, config: DQNConfig, hypers: Any, key: jax.Array,
                     episodes: int, max_steps: int, segment: int, devices: int,
                     name: str) -> dqn_loop.DQNRun:
     """One run per row of `hypers` (keys split from `key`), trained as checkpointed

@@ -33,7 +33,7 @@ def _robot(argv: Sequence[str] | None) -> str:
     pre = argparse.ArgumentParser(add_help=False)
     pre.add_argument("--robot", default=DEFAULT_ROBOT)
     name = pre.parse_known_args(argv)[0].robot
-    if name not in robots.REGISTRY:
+    if name not in robots.names():
         raise command.UsageError(robots.unknown(name))
     info = robots.get(name)
     if info.sweep_settings is None:

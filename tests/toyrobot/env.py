@@ -1,11 +1,15 @@
-"""The slider env: a block on a damped rail, meeting `mjxbal.envs.contract.Env`.
-Action 1 brakes (force -k v), action 0 lets it slide."""
+"""The slider env: a block on a damped rail, subclassing `mjxbal.envs.contract.Env`. The
+action chooses the brake (`Discrete(2)`): 1 brakes with a force -k v, 0 lets it slide;
+the task is the push and the brake's gain k."""
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import mujoco
+from flax import struct
 
 from mjxbal.envs import base
-from mjxbal.envs.contract import State
+from mjxbal.envs.contract import Discrete, Env, Start, State, Transition
 from mjxbal.envs.push import PushTask, apply_body_force, push_force
 
 DAMPING = 10.0      # N·s/m, c
@@ -25,46 +29,55 @@ MJCF = f"""
 """
 
 
-class SliderEnv:
+@struct.dataclass
+class SliderTask:
+    """A push along the rail and the brake's gain (N·s/m)."""
+
+    push: PushTask
+    brake: jax.Array
+
+    @classmethod
+    def make(cls, push: PushTask | None = None, brake: float = BRAKE) -> "SliderTask":
+        return cls(PushTask.make() if push is None else push, jnp.asarray(brake, jnp.float32))
+
+
+@dataclasses.dataclass(frozen=True)
+class SliderConfig:
+    control_dt: float = 0.02
+    max_steps: int = 50
+
+
+class SliderEnv(Env[SliderTask]):
     name = "slider"
+    config_type = SliderConfig
     observation_size = 2
-    num_actions = 2
-    control_dt = 0.02
-    max_steps = 50
+    action_spec = Discrete(2)
     metric_names = ("overshoot",)
 
-    def __init__(self):
+    def __init__(self, config: SliderConfig = SliderConfig()):
+        self.config = config
         self.mj_model = mujoco.MjModel.from_xml_string(MJCF)
         self.model = base.put_model(self.mj_model)
-        self.dt = float(self.mj_model.opt.timestep)
-        self.n_substeps = round(self.control_dt / self.dt)
+        self.set_timing(config.control_dt, max_steps=config.max_steps)
         data = mujoco.MjData(self.mj_model)
         mujoco.mj_forward(self.mj_model, data)
         self.standing = base.put_data(self.mj_model, data)
         self.block = self.mj_model.body("block").id
 
-    def default_task(self) -> PushTask:
-        return PushTask.make()
+    def default_task(self) -> SliderTask:
+        return SliderTask.make()
 
-    def reset(self, key: jax.Array, task: PushTask) -> State:
-        zero = jnp.zeros((), jnp.float32)
-        return State(data=self.standing, obs=jnp.zeros(2, jnp.float32), reward=zero, done=zero,
-                     failed=zero, nonfinite=zero, step=jnp.zeros((), jnp.int32),
-                     metrics={"overshoot": zero})
+    def reset_env(self, key: jax.Array, task: SliderTask) -> Start:
+        return Start(data=self.standing, obs=jnp.zeros(2))
 
-    def step(self, state: State, action: jax.Array, task: PushTask) -> State:
+    def step_env(self, state: State, action: jax.Array, task: SliderTask) -> Transition:
         def before(d, k):
-            d = d.replace(ctrl=jnp.where(action == 1, -BRAKE * d.qvel, 0.0))
-            return apply_body_force(d, self.block, push_force(task, k, self.dt))
+            d = d.replace(ctrl=jnp.where(action == 1, -task.brake * d.qvel, 0.0))
+            return apply_body_force(d, self.block, push_force(task.push, k, self.sim_dt))
 
         data = base.substeps(self.model, state.data, self.n_substeps, before,
                              state.step * self.n_substeps)
-        finite = base.is_finite(data)
-        obs = jnp.where(finite, jnp.concatenate([data.qpos, data.qvel]), 0.0)
-        over = (jnp.abs(obs[0]) > LIMIT).astype(jnp.float32)
-        failed = jnp.maximum(state.failed, jnp.maximum(over, (~finite).astype(jnp.float32)))
-        step = state.step + 1
-        return State(data=data, obs=obs, reward=-jnp.abs(obs[0]), failed=failed,
-                     done=jnp.maximum(failed, (step >= self.max_steps).astype(jnp.float32)),
-                     nonfinite=jnp.maximum(state.nonfinite, (~finite).astype(jnp.float32)),
-                     step=step, metrics={"overshoot": jnp.maximum(state.metrics["overshoot"], over)})
+        obs = jnp.concatenate([data.qpos, data.qvel])
+        over = jnp.abs(obs[0]) > LIMIT
+        return Transition(data=data, obs=obs, reward=-jnp.abs(obs[0]), failure=over,
+                          metrics={"overshoot": jnp.maximum(state.metrics["overshoot"], over)})

@@ -1,9 +1,9 @@
 """The slider's `SweepSpec`: sliding free and braked, nothing to train."""
-
+from mjxbal import make
 from mjxbal.loops.rollout import constant, rollout
 from mjxbal.runner import grid
 from mjxbal.runner.sweep import Column
-from toyrobot.env import SliderEnv
+from toyrobot.env import SliderTask
 
 
 class SliderSweep:
@@ -14,7 +14,7 @@ class SliderSweep:
 
     def __init__(self, settings):
         self.s = settings
-        self.env = SliderEnv()
+        self.env = make("slider")
         self.mj_model = self.env.mj_model
         self.metric_names = self.env.metric_names
         self.chunk = self.block_cells = settings.chunk
@@ -24,8 +24,8 @@ class SliderSweep:
         return (), {}
 
     def evaluate_cell(self, shared, task, key, index):
-        env = self.env
-        free, braked = (rollout(env, constant(a), key, task, env.max_steps) for a in (0, 1))
+        env, slider = self.env, SliderTask.make(push=task)
+        free, braked = (rollout(env, constant(a), key, slider, env.max_steps) for a in (0, 1))
         return {"free": free, "braked": braked}
 
     def cell_env_steps(self):
@@ -48,5 +48,3 @@ class SliderSweep:
 
 def make_spec(settings):
     return SliderSweep(settings)
-
-

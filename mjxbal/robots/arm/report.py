@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from mjxbal.envs.arm import PITCH_AXIS_HEIGHT, UPPER_ARM, end_effector
+from mjxbal.envs.arm.hammer import PITCH_AXIS_HEIGHT, UPPER_ARM, end_effector
 from mjxbal.files import pyplot, save_figure, write_csv, write_json
 from mjxbal.robots.arm.study import PAPER_EPISODES, WINDOWS
 
@@ -132,7 +132,7 @@ def strike_figure(strikes: dict[str, Any], out_dir: str, dt: float) -> dict[str,
 def whiteboard_section(w: dict[str, Any], out_dir: str) -> dict[str, Any]:
     """The model's fit and errors, and the normal force of the learned controller
     against the posture-holding command (paper: about 5 times larger)."""
-    from mjxbal.envs.arm_whiteboard import STATE_NAMES
+    from mjxbal.envs.arm.whiteboard import STATE_NAMES
 
     settle = int(0.5 / w["control_dt"])  # leave out the first half second: the approach
     mean_force = {n: float(f[settle:].mean()) for n, f in w["force"].items()}

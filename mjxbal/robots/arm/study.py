@@ -14,7 +14,7 @@ import numpy as np
 from mjxbal import envs
 from mjxbal.agents import Discretiser
 from mjxbal.agents.montecarlo import MCConfig
-from mjxbal.envs.arm import HammerTask
+from mjxbal.envs.arm.hammer import HammerTask
 from mjxbal.loops import mc
 from mjxbal.loops.qlearning import greedy_policy
 from mjxbal.loops.rollout import rollout
@@ -83,7 +83,7 @@ def run(s: ArmStudySettings, runner: Runner) -> dict[str, Any]:
         setup = hammer_setup(s)
         carry = train(s, runner, setup)
         env, _, _, names = setup
-        out["hammer"] = {"windows": names, "control_dt": env.control_dt,
+        out["hammer"] = {"windows": names, "control_dt": env.dt,
                          "learned_at": np.asarray(carry.learned_at),
                          "episodes_done": np.asarray(carry.episodes_done),
                          "dropped_visits": np.asarray(carry.dropped),

@@ -18,7 +18,8 @@ import numpy as np
 from mjxbal import envs
 from mjxbal.agents import dynamics, gradient_control
 from mjxbal.batching import sharded_vmap
-from mjxbal.envs.arm_whiteboard import BOARD_X, pitch_ik
+from mjxbal.envs.arm.whiteboard import BOARD_X, pitch_ik
+from mjxbal.envs.contract import Env
 from mjxbal.loops.rollout import Policy, constant, rollout
 from mjxbal.runner.pieces import Runner
 
@@ -44,7 +45,7 @@ def posture_holding(height: float) -> Policy:
     return constant(jnp.array([shoulder, elbow, 0.0, 0.0], jnp.float32))
 
 
-def demonstrations(env: Any, count: int, key: jax.Array, devices: int) -> tuple[Any, Any]:
+def demonstrations(env: Env, count: int, key: jax.Array, devices: int) -> tuple[Any, Any]:
     """x (count, T + 1, 10) and u (count, T, 4) of `count` varied demonstrations."""
     k_params, k_runs = jax.random.split(key)
     kp, kh, ko = jax.random.split(k_params, 3)
@@ -106,7 +107,7 @@ def run(s: Any, runner: Runner) -> dict[str, Any]:
                                                 env.max_steps, keep_steps=True))()
               for name, p in runs.items()}
     return {"losses": np.asarray(losses), "errors": model_errors(model, x[:held], u[:held]),
-            "x_ref_force": float(x_ref[FORCE]), "control_dt": env.control_dt,
+            "x_ref_force": float(x_ref[FORCE]), "control_dt": env.dt,
             "demo_force": np.asarray(x[:, :, FORCE]),
             "force": {n: np.asarray(t.obs[:, FORCE]) for n, t in traces.items()},
             "nonfinite": {n: float(t.nonfinite) for n, t in traces.items()}}

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from mjxbal.envs.ars_layout import FEATURE_NAMES, NUM_ACTIONS
+from mjxbal.envs.ars.layout import FEATURE_NAMES, NUM_ACTIONS
 from mjxbal.settings import EPISODES_MAX, RUNS_MAX, GridSettings, flag, impulse_count, memory_problem
 
 POLICIES = ("shared", "per-push")

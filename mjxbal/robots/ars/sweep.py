@@ -25,8 +25,9 @@ import numpy as np
 from mjxbal import envs
 from mjxbal.agents import Discretiser, QLearningConfig
 from mjxbal.agents.mirror_q import Mirror
-from mjxbal.envs.ars import SOLE_GEOMS
+from mjxbal.envs.ars.env import SOLE_GEOMS
 from mjxbal.envs.capture import lip_bound
+from mjxbal.envs.contract import Env
 from mjxbal.envs.push import PushTask
 from mjxbal.loops import mirror_qlearning as mql
 from mjxbal.loops import qlearning as ql
@@ -52,15 +53,15 @@ def random_push(max_impulse: float) -> Callable[[jax.Array], PushTask]:
     return sample
 
 
-def discretiser(env: Any, bins: int) -> Discretiser:
+def discretiser(env: Env, bins: int) -> Discretiser:
     """A grid of `bins` cells per feature over the env's state scale."""
     scale = np.asarray(env.config.state_scale, np.float32)
     return Discretiser.make(-scale, scale, bins)
 
 
-def mirror(env: Any, disc: Discretiser) -> Mirror:
+def mirror(env: Env, disc: Discretiser) -> Mirror:
     """The robot's left-right symmetry on the discretised state and the arm actions."""
-    return Mirror.make(disc, LATERAL, tuple(int(a) for a in np.asarray(env._mirror_action)))
+    return Mirror.make(disc, LATERAL, tuple(int(a) for a in np.asarray(env.mirror_action)))
 
 
 class ArsSweep:

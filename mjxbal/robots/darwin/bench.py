@@ -10,8 +10,8 @@ import jax.numpy as jnp
 from mjxbal import envs
 from mjxbal.agents import qlearning
 from mjxbal.batching import sharded_vmap
-from mjxbal.envs.darwin import DarwinTask
-from mjxbal.envs.darwin_gait import GaitParams
+from mjxbal.envs.darwin.env import DarwinTask
+from mjxbal.envs.darwin.gait import GaitParams
 from mjxbal.loops.rollout import rollout
 from mjxbal.robots.darwin import learning
 from mjxbal.robots.darwin.study import STEP_LENGTH
@@ -20,7 +20,7 @@ from mjxbal.robots.darwin.study import STEP_LENGTH
 def training_loop(batch: int, n_control: int, chunk: int, devices: int
                   ) -> tuple[Callable[[jax.Array], Any], Any]:
     """`batch` walks of `n_control` RL steps, spread over the devices in chunks."""
-    env = envs.make("darwin", episode_time=n_control * 0.15)
+    env = envs.make("darwin", max_steps=n_control)
     task = DarwinTask.make(gait=GaitParams(step_length=STEP_LENGTH))
 
     def one(key):

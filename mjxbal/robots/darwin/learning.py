@@ -9,6 +9,7 @@ two actions are the env's 1 (+1 degree) and 2 (-1 degree). gamma is not in the p
 0.9 here (the agent's default)."""
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import jax
@@ -20,9 +21,10 @@ from mjxbal.agents import qlearning
 from mjxbal.agents.discretise import Discretiser
 from mjxbal.agents.qlearning import QLearningConfig
 from mjxbal.batching import sharded_vmap
-from mjxbal.envs.darwin import DarwinTask
-from mjxbal.envs.darwin_gait import GaitParams
-from mjxbal.envs.darwin_model import DarwinModel, stance_angles
+from mjxbal.envs.contract import Env
+from mjxbal.envs.darwin.env import DarwinTask
+from mjxbal.envs.darwin.gait import GaitParams
+from mjxbal.envs.darwin.model import DarwinModel, stance_angles
 from mjxbal.loops import trials
 from mjxbal.loops.rollout import Policy, constant, either
 from mjxbal.runner.pieces import Runner
@@ -44,7 +46,7 @@ def discretiser() -> Discretiser:
 def learning_env(joint: str, max_trial_steps: int) -> Any:
     """Feet welded, the offset on `joint` ("hip" or "ankle"), a trial ending upright."""
     return envs.make("darwin", welded=True, offset_joint=joint, end_at_goal=True,
-                     episode_time=max_trial_steps * 0.15)
+                     max_steps=max_trial_steps)
 
 
 def random_inclination(key: jax.Array) -> DarwinTask:
@@ -71,7 +73,7 @@ def goal(state: Any) -> jax.Array:
     return state.metrics["goal"] > 0
 
 
-def _phase(runner: Runner, name: str, env: Any, carry: Any, num_trials: int,
+def _phase(runner: Runner, name: str, env: Env, carry: Any, num_trials: int,
            max_trial_steps: int, segment: int, chunk: int, devices: int) -> Any:
     """Run every learner's trials of one phase in checkpointed segments."""
     disc = discretiser()
@@ -90,12 +92,26 @@ def _phase(runner: Runner, name: str, env: Any, carry: Any, num_trials: int,
                                (np.asarray(c.trial) >= num_trials).all()), note=note)
 
 
+@dataclasses.dataclass
+class Learned:
+    """Both learning phases of `seeds` learners: the final tables (seeds, 61, 2), per
+    phase the steps of every trial (seeds, trials) and whether it ended upright (the
+    ankle phase's None without a transfer), the visits per state and the physics steps
+    the trials took."""
+
+    tables: np.ndarray
+    hip_lengths: np.ndarray
+    hip_reached: np.ndarray
+    visits: np.ndarray
+    physics_steps: int
+    ankle_lengths: np.ndarray | None = None
+    ankle_reached: np.ndarray | None = None
+
+
 def learn(runner: Runner, key: jax.Array, seeds: int, num_trials: int,
           transfer_trials: int, max_trial_steps: int, segment: int, chunk: int,
-          devices: int) -> dict[str, Any]:
-    """Both phases for `seeds` learners: tables (seeds, 61, 2), per phase the steps of
-    every trial (seeds, trials) and whether it ended upright, the visits per state and
-    the physics steps of the trials."""
+          devices: int) -> Learned:
+    """Both phases for `seeds` learners (see `Learned`)."""
     k_q, k_hip, k_ankle = jax.random.split(key, 3)
     q0 = jax.vmap(lambda k: qlearning.init_uniform(k, NUM_STATES, len(ACTIONS)))(
         jax.random.split(k_q, seeds))
@@ -106,9 +122,9 @@ def learn(runner: Runner, key: jax.Array, seeds: int, num_trials: int,
     runner.log(f"learning upright: {seeds} learners x {num_trials} trials, feet welded, hips")
     hips = _phase(runner, "hips", hip_env, start(q0, jax.random.split(k_hip, seeds)),
                   num_trials, max_trial_steps, segment, chunk, devices)
-    out = {"tables": np.asarray(hips.q), "hip_lengths": np.asarray(hips.lengths),
-           "hip_reached": np.asarray(hips.reached), "visits": np.asarray(hips.visits),
-           "physics_steps": int(np.asarray(hips.lengths).sum()) * hip_env.n_substeps}
+    out = Learned(tables=np.asarray(hips.q), hip_lengths=np.asarray(hips.lengths),
+                  hip_reached=np.asarray(hips.reached), visits=np.asarray(hips.visits),
+                  physics_steps=int(np.asarray(hips.lengths).sum()) * hip_env.n_substeps)
     if transfer_trials:
         ankle_env = learning_env("ankle", max_trial_steps)
         start = jax.jit(sharded_vmap(lambda q, k: trials.trials_start(
@@ -117,11 +133,12 @@ def learn(runner: Runner, key: jax.Array, seeds: int, num_trials: int,
         ankles = _phase(runner, "ankles", ankle_env,
                         start(hips.q, jax.random.split(k_ankle, seeds)), transfer_trials,
                         max_trial_steps, segment, chunk, devices)
-        out |= {"tables": np.asarray(ankles.q), "ankle_lengths": np.asarray(ankles.lengths),
-                "ankle_reached": np.asarray(ankles.reached),
-                "visits": out["visits"] + np.asarray(ankles.visits),
-                "physics_steps": out["physics_steps"]
-                + int(np.asarray(ankles.lengths).sum()) * ankle_env.n_substeps}
+        out = dataclasses.replace(
+            out, tables=np.asarray(ankles.q), ankle_lengths=np.asarray(ankles.lengths),
+            ankle_reached=np.asarray(ankles.reached),
+            visits=out.visits + np.asarray(ankles.visits),
+            physics_steps=out.physics_steps
+            + int(np.asarray(ankles.lengths).sum()) * ankle_env.n_substeps)
     return out
 
 

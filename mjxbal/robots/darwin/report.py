@@ -9,10 +9,17 @@ from typing import Any
 
 import numpy as np
 
-from mjxbal.envs.darwin import READINGS
+from mjxbal.envs.darwin.env import READINGS
 from mjxbal.files import pyplot, save_figure, write_csv, write_json
 from mjxbal.robots.darwin import learning
-from mjxbal.robots.darwin.study import BOARD_RATE, BOARD_TIME, FOLLOW_AMP, FOLLOW_PERIOD, FOLLOW_TIME
+from mjxbal.robots.darwin.study import (
+    BOARD_RATE,
+    BOARD_TIME,
+    FOLLOW_AMP,
+    FOLLOW_PERIOD,
+    FOLLOW_TIME,
+    DarwinStudy,
+)
 
 OFTEN = 10  # visits after which a state's greedy action counts as learned
 
@@ -25,10 +32,10 @@ def _curve(lengths: np.ndarray) -> dict[str, list[float]]:
             "q75": q75.round(2).tolist()}
 
 
-def learning_section(r: dict[str, Any], out_dir: str) -> dict[str, Any]:
+def learning_section(r: DarwinStudy, out_dir: str) -> dict[str, Any]:
     """Fig. 4: steps to upright per trial (hips, then the ankles' trials after them)."""
-    lr = r["learning"]
-    hips, ankles = lr["hip_lengths"], lr.get("ankle_lengths")
+    lr = r.learning
+    hips, ankles = lr.hip_lengths, lr.ankle_lengths
     fig, ax = pyplot().subplots(figsize=(8, 4))
     phases = [("hips (feet welded)", hips, 0)]
     if ankles is not None:
@@ -38,7 +45,7 @@ def learning_section(r: dict[str, Any], out_dir: str) -> dict[str, Any]:
         x = np.arange(start + 1, start + lengths.shape[1] + 1)
         line, = ax.plot(x, c["mean"], label=f"{label}: mean")
         ax.fill_between(x, c["q25"], c["q75"], alpha=0.25, color=line.get_color())
-    ax.axhline(r["optimal_steps"], color="k", ls=":", label="fewest steps (mean)")
+    ax.axhline(r.optimal_steps, color="k", ls=":", label="fewest steps (mean)")
     ax.set_xlabel("trial")
     ax.set_ylabel("steps to reach upright")
     ax.set_title(f"darwin: learning to stand upright, {hips.shape[0]} learners "
@@ -53,34 +60,34 @@ def learning_section(r: dict[str, Any], out_dir: str) -> dict[str, Any]:
                  for i in range(ankles.shape[1])]
     write_csv(os.path.join(out_dir, "learning.csv"), rows)
     k = min(5, hips.shape[1])
-    visited = lr["visits"] > 0
-    often = (lr["visits"] >= OFTEN) & learning.inner_states()[None, :]
+    visited = lr.visits > 0
+    often = (lr.visits >= OFTEN) & learning.inner_states()[None, :]
     return {"learners": int(hips.shape[0]), "trials": int(hips.shape[1]),
             "first_trials_mean_steps": round(float(hips[:, :k].mean()), 2),
             "last_trials_mean_steps": round(float(hips[:, -k:].mean()), 2),
-            "optimal_mean_steps": r["optimal_steps"],
-            "hip_trials_reached_upright": round(float(lr["hip_reached"].mean()), 4),
+            "optimal_mean_steps": r.optimal_steps,
+            "hip_trials_reached_upright": round(float(lr.hip_reached.mean()), 4),
             "ankle_first_trials_mean_steps": (round(float(ankles[:, :k].mean()), 2)
                                               if ankles is not None else None),
-            "ankle_trials_reached_upright": (round(float(lr["ankle_reached"].mean()), 4)
+            "ankle_trials_reached_upright": (round(float(lr.ankle_reached.mean()), 4)
                                              if ankles is not None else None),
             "tables_pointing_upright_in_every_visited_state": int(
-                learning.points_upright(lr["tables"], visited).sum()),
+                learning.points_upright(lr.tables, visited).sum()),
             "visited_states_pointing_upright": round(learning.pointing_share(
-                lr["tables"], visited), 4),
+                lr.tables, visited), 4),
             f"tables_pointing_upright_in_every_inner_state_visited_{OFTEN}_times": int(
-                learning.points_upright(lr["tables"], often).sum()),
+                learning.points_upright(lr.tables, often).sum()),
             f"inner_states_visited_{OFTEN}_times_pointing_upright": round(
-                learning.pointing_share(lr["tables"], often), 4),
-            "wrong_states_deg": learning.wrong_states(lr["tables"], visited)}
+                learning.pointing_share(lr.tables, often), 4),
+            "wrong_states_deg": learning.wrong_states(lr.tables, visited)}
 
 
-def board_section(r: dict[str, Any], out_dir: str) -> dict[str, Any]:
+def board_section(r: DarwinStudy, out_dir: str) -> dict[str, Any]:
     """Fig. 6 (the offset and the ankle servo against the board's angle, one learner)
     and the inclination each controller held on the steadily tilting board."""
-    b = r["board"]
-    obs, alive = b["follow"].obs, b["follow"].alive
-    dt = b["dt"]
+    b = r.board
+    obs, alive = b.follow.obs, b.follow.alive
+    dt = b.dt
     steps = obs.shape[1]
     t = np.arange(1, steps + 1) * dt
     board_deg = np.rad2deg(FOLLOW_AMP * np.sin(2 * np.pi * t / FOLLOW_PERIOD))
@@ -96,24 +103,24 @@ def board_section(r: dict[str, Any], out_dir: str) -> dict[str, Any]:
             label="ankle pitch servo from its stance angle (measured every 10 ms)")
     ax.plot(t[shown - 1], np.rad2deg(obs[0, shown, 1]), label="pitch_offset (RL)")
     ax.plot(t, board_deg, "k--", label="the board's inclination (+ toes up)")
-    if b["follow"].failed[0] > 0:
-        ax.axvline(b["follow"].end_step[0] * dt, color="r", lw=0.8, label="fell")
+    if b.follow.failed[0] > 0:
+        ax.axvline(b.follow.end_step[0] * dt, color="r", lw=0.8, label="fell")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("degrees")
     ax.set_title("darwin on a tilting board, stepping in place: learner 0 "
                  "(sign: + leans the body forward)")
     ax.legend(fontsize=8)
     save_figure(fig, os.path.join(out_dir, "board.png"))
-    lim = b["limit"]
-    rows = b["rows"]
+    lim = b.limit
+    rows = b.rows
     held = np.where(lim.failed > 0, lim.end_step * dt, 1e9)
     held_deg = np.rad2deg(np.minimum(held, BOARD_TIME) * BOARD_RATE)
-    rl, sign = rows["use_rl"], rows["sign"]
+    rl, sign = rows.use_rl, rows.sign
     follow_err = (np.rad2deg(obs[0, 1:, 1]) - board_deg[:-1])[live[1:]]
     pick = lambda m: held_deg[m].round(2).tolist()  # noqa: E731
-    return {"follow_fell": {"rl_learners": int((b["follow"].failed[:-1] > 0).sum()),
+    return {"follow_fell": {"rl_learners": int((b.follow.failed[:-1] > 0).sum()),
                             "of": int(obs.shape[0] - 1),
-                            "gait_alone": bool(b["follow"].failed[-1] > 0)},
+                            "gait_alone": bool(b.follow.failed[-1] > 0)},
             "follow_offset_minus_board_rms_deg": round(float(np.sqrt(np.mean(
                 follow_err ** 2))), 3) if follow_err.size else None,
             "follow_time_s": FOLLOW_TIME,
@@ -125,16 +132,16 @@ def board_section(r: dict[str, Any], out_dir: str) -> dict[str, Any]:
             "paper": "falls beyond 20 degrees"}
 
 
-def ramps_section(r: dict[str, Any], out_dir: str) -> dict[str, Any]:
+def ramps_section(r: DarwinStudy, out_dir: str) -> dict[str, Any]:
     """The fraction of walks that passed the course without falling, per slope,
     direction and controller."""
-    g, tr = r["ramps"]["grid"], r["ramps"]["trace"]
+    g, tr = r.ramps.grid, r.ramps.trace
     finished = (tr.metrics["finished"] > 0) & (tr.failed <= 0)
     rows = []
     for d, dname in ((1.0, "up"), (-1.0, "down")):
         for rl, cname in ((False, "gait alone"), (True, "gait + RL")):
-            for slope in np.unique(g["slope_deg"]):
-                m = (g["direction"] == d) & (g["use_rl"] == rl) & (g["slope_deg"] == slope)
+            for slope in np.unique(g.slope_deg):
+                m = (g.direction == d) & (g.use_rl == rl) & (g.slope_deg == slope)
                 rows.append({"slope_deg": float(slope), "direction": dname,
                              "controller": cname,
                              "finished": round(float(finished[m].mean()), 4),
@@ -156,12 +163,12 @@ def ramps_section(r: dict[str, Any], out_dir: str) -> dict[str, Any]:
     return {"rows": rows}
 
 
-def write(result: dict[str, Any], out_dir: str, timings: dict[str, float]) -> dict[str, Any]:
+def write(result: DarwinStudy, out_dir: str, timings: dict[str, float]) -> dict[str, Any]:
     """learning.png/csv, board.png, ramps.png/csv and darwin.json."""
     payload: dict[str, Any] = {"robot": "darwin", "learning": learning_section(result, out_dir)}
-    if "board" in result:
+    if result.board is not None:
         payload["board"] = board_section(result, out_dir)
-    if "ramps" in result:
+    if result.ramps is not None:
         payload["ramps"] = ramps_section(result, out_dir)
     payload["timings"] = timings
     write_json(os.path.join(out_dir, "darwin.json"), payload)

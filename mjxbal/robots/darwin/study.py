@@ -11,6 +11,7 @@
 """
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import jax
@@ -19,9 +20,10 @@ import numpy as np
 
 from mjxbal import envs
 from mjxbal.batching import sharded_vmap
-from mjxbal.envs.darwin import DarwinTask
-from mjxbal.envs.darwin_gait import GaitParams
-from mjxbal.envs.darwin_terrain import Terrain
+from mjxbal.envs.contract import Env
+from mjxbal.envs.darwin.env import DarwinTask
+from mjxbal.envs.darwin.gait import GaitParams
+from mjxbal.envs.darwin.terrain import Terrain
 from mjxbal.loops.rollout import rollout
 from mjxbal.robots.darwin import learning
 from mjxbal.robots.darwin.settings import DarwinStudySettings
@@ -37,7 +39,7 @@ FOLLOW_PERIOD = 20.0          # ... every 20 s ...
 FOLLOW_TIME = 40.0            # ... for two periods
 
 
-def episodes(runner: Runner, name: str, env: Any, tables: np.ndarray, tasks: DarwinTask,
+def episodes(runner: Runner, name: str, env: Env, tables: np.ndarray, tasks: DarwinTask,
              table_row: np.ndarray, use_rl: np.ndarray, key: jax.Array, chunk: int,
              devices: int, keep_steps: bool = False) -> Any:
     """One `env.max_steps` episode per row: row i runs table `table_row[i]` (gait + RL)
@@ -55,16 +57,58 @@ def episodes(runner: Runner, name: str, env: Any, tables: np.ndarray, tasks: Dar
                          max(chunk, 1) * 4, env.max_steps)
 
 
-def board_rows(seeds: int) -> dict[str, np.ndarray]:
+@dataclasses.dataclass
+class Rows:
+    """A grid of episodes, one row each: which learner's table it runs (`table`),
+    whether with the RL correction (`use_rl`) or the gait alone, and what varies: the
+    board's tilt direction (`sign`), or the ramp's slope (degrees), direction (+1 up,
+    -1 down) and where it starts (`edge`, m)."""
+
+    table: np.ndarray
+    use_rl: np.ndarray
+    sign: np.ndarray | None = None
+    slope_deg: np.ndarray | None = None
+    direction: np.ndarray | None = None
+    edge: np.ndarray | None = None
+
+
+@dataclasses.dataclass
+class BoardResult:
+    """The slow sine (`follow`, per-step traces) and the steady tilt to the fall
+    (`limit`, its rows in `rows`), at control period `dt` s."""
+
+    follow: Any
+    limit: Any
+    rows: Rows
+    dt: float
+
+
+@dataclasses.dataclass
+class RampResult:
+    grid: Rows
+    trace: Any
+
+
+@dataclasses.dataclass
+class DarwinStudy:
+    """Everything the figures and the JSON report need (numpy)."""
+
+    learning: learning.Learned
+    parts: tuple[str, ...]
+    optimal_steps: float
+    board: BoardResult | None = None
+    ramps: RampResult | None = None
+
+
+def board_rows(seeds: int) -> Rows:
     """The steady-tilt rows: every learner and the gait alone, tilting each way."""
     rl = np.repeat(np.arange(seeds), 2)
-    sign = np.tile([1.0, -1.0], seeds + 1)
-    return {"table": np.concatenate([rl, [0, 0]]), "use_rl": np.arange(2 * seeds + 2) < 2 * seeds,
-            "sign": sign}
+    return Rows(table=np.concatenate([rl, [0, 0]]), use_rl=np.arange(2 * seeds + 2) < 2 * seeds,
+                sign=np.tile([1.0, -1.0], seeds + 1))
 
 
 def board(s: DarwinStudySettings, runner: Runner, tables: np.ndarray, key: jax.Array
-          ) -> dict[str, Any]:
+          ) -> BoardResult:
     """Stepping in place on the board: the slow sine (per-step traces) and the steady
     tilt to the fall, for the first `board_seeds` learners and the gait alone."""
     k_follow, k_limit = jax.random.split(key)
@@ -78,13 +122,13 @@ def board(s: DarwinStudySettings, runner: Runner, tables: np.ndarray, key: jax.A
     limit_env = envs.make("darwin", episode_time=BOARD_TIME)
     rows = board_rows(n)
     tasks = jax.vmap(lambda sg: DarwinTask.make(terrain=Terrain.board(rate=sg * BOARD_RATE)))(
-        jnp.asarray(rows["sign"], jnp.float32))
-    limit = episodes(runner, "tilt", limit_env, tables, tasks, rows["table"], rows["use_rl"],
+        jnp.asarray(rows.sign, jnp.float32))
+    limit = episodes(runner, "tilt", limit_env, tables, tasks, rows.table, rows.use_rl,
                      k_limit, s.chunk, s.devices)
-    return {"follow": follow, "limit": limit, "rows": rows, "dt": follow_env.control_dt}
+    return BoardResult(follow=follow, limit=limit, rows=rows, dt=follow_env.dt)
 
 
-def ramp_grid(s: DarwinStudySettings, key: jax.Array) -> dict[str, np.ndarray]:
+def ramp_grid(s: DarwinStudySettings, key: jax.Array) -> Rows:
     """Rows slope x direction x seed x controller; the ramp's start (0.05-0.15 m ahead)
     is drawn per (slope, direction, seed) and shared by both controllers."""
     slopes = np.arange(s.max_slope + 1, dtype=float)
@@ -93,12 +137,12 @@ def ramp_grid(s: DarwinStudySettings, key: jax.Array) -> dict[str, np.ndarray]:
     edges = np.asarray(jax.random.uniform(key, (len(slopes), 2, s.ramp_seeds), minval=0.05,
                                           maxval=0.15))
     edge = np.repeat(edges.reshape(-1), 2)
-    return {"slope_deg": grid[:, 0], "direction": grid[:, 1], "table": grid[:, 2].astype(int),
-            "use_rl": grid[:, 3] > 0, "edge": edge}
+    return Rows(slope_deg=grid[:, 0], direction=grid[:, 1], table=grid[:, 2].astype(int),
+                use_rl=grid[:, 3] > 0, edge=edge)
 
 
 def ramps(s: DarwinStudySettings, runner: Runner, tables: np.ndarray, key: jax.Array
-          ) -> dict[str, Any]:
+          ) -> RampResult:
     """Walking onto every ramp, up and down, gait alone against gait + RL."""
     k_grid, k_run = jax.random.split(key)
     g = ramp_grid(s, k_grid)
@@ -109,24 +153,23 @@ def ramps(s: DarwinStudySettings, runner: Runner, tables: np.ndarray, key: jax.A
                                terrain=Terrain.ramp(slope, edge),
                                finish_x=edge + RAMP_COURSE * jnp.cos(slope))
 
-    slope = jnp.asarray(np.deg2rad(g["slope_deg"] * g["direction"]), jnp.float32)
-    tasks = jax.vmap(task)(slope, jnp.asarray(g["edge"], jnp.float32))
-    out = episodes(runner, "ramps", env, tables, tasks, g["table"], g["use_rl"], k_run,
+    slope = jnp.asarray(np.deg2rad(g.slope_deg * g.direction), jnp.float32)
+    tasks = jax.vmap(task)(slope, jnp.asarray(g.edge, jnp.float32))
+    out = episodes(runner, "ramps", env, tables, tasks, g.table, g.use_rl, k_run,
                    s.chunk, s.devices)
-    return {"grid": g, "trace": out}
+    return RampResult(grid=g, trace=out)
 
 
-def run(s: DarwinStudySettings, runner: Runner) -> dict[str, Any]:
-    """Everything the figures and the JSON report need (numpy)."""
+def run(s: DarwinStudySettings, runner: Runner) -> DarwinStudy:
+    """The three experiments (those in `s.parts`)."""
     k_learn, k_board, k_ramps = jax.random.split(jax.random.PRNGKey(s.seed), 3)
     learned = learning.learn(runner, k_learn, s.seeds, s.trials, s.transfer_trials,
                              s.max_trial_steps, s.segment, s.chunk, s.devices)
-    out: dict[str, Any] = {"learning": learned, "parts": s.parts,
-                           "optimal_steps": learning.optimal_steps()}
+    out = DarwinStudy(learning=learned, parts=s.parts, optimal_steps=learning.optimal_steps())
     if "board" in s.parts:
         runner.log(f"board: {s.board_seeds} learners and the gait alone")
-        out["board"] = board(s, runner, learned["tables"], k_board)
+        out.board = board(s, runner, learned.tables, k_board)
     if "ramps" in s.parts:
         runner.log(f"ramps: 0-{s.max_slope} degrees up and down, {s.ramp_seeds} walks each")
-        out["ramps"] = ramps(s, runner, learned["tables"], k_ramps)
+        out.ramps = ramps(s, runner, learned.tables, k_ramps)
     return out

@@ -18,8 +18,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjxbal import envs
-from mjxbal.envs.darwin import DarwinTask
-from mjxbal.envs.darwin_gait import GaitParams
+from mjxbal.envs.darwin.env import DarwinTask
+from mjxbal.envs.darwin.gait import GaitParams
 from mjxbal.envs.push import PushTask
 from mjxbal.loops.rollout import rollout
 from mjxbal.robots.darwin import learning
@@ -55,12 +55,13 @@ class DarwinSweep:
         s = self.s
         out = learning.learn(runner, key, s.seeds, s.trials, s.transfer_trials,
                              MAX_TRIAL_STEPS, SEGMENT, min(s.chunk, 64), s.devices)
-        steps = int(out["hip_lengths"].sum() + out.get("ankle_lengths", np.zeros(1)).sum())
-        last = out["hip_lengths"][:, -min(5, s.trials):].mean()
+        ankle = out.ankle_lengths if out.ankle_lengths is not None else np.zeros(1)
+        steps = int(out.hip_lengths.sum() + ankle.sum())
+        last = out.hip_lengths[:, -min(5, s.trials):].mean()
         runner.log(f"trained {s.seeds} learners: last trials {last:.1f} steps to upright")
-        return jnp.asarray(out["tables"]), {"env_steps": steps,
-                                            "physics_steps": out["physics_steps"],
-                                            "hip_lengths": out["hip_lengths"]}
+        return jnp.asarray(out.tables), {"env_steps": steps,
+                                         "physics_steps": out.physics_steps,
+                                         "hip_lengths": out.hip_lengths}
 
     def _task(self, push: PushTask) -> DarwinTask:
         return DarwinTask.make(push=PushTask.make(push.direction, push.impulse,

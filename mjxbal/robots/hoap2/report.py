@@ -10,8 +10,8 @@ from typing import Any
 
 import numpy as np
 
-from mjxbal.envs.hoap2 import OBS_NAMES
-from mjxbal.envs.hoap2_model import FOOT_HALF, HIP_HALF_WIDTH, SOLE_AHEAD
+from mjxbal.envs.hoap2.env import OBS_NAMES
+from mjxbal.envs.hoap2.model import FOOT_HALF, HIP_HALF_WIDTH, SOLE_AHEAD
 from mjxbal.files import pyplot, save_figure, write_csv, write_json
 from mjxbal.robots.hoap2.demos import FADE_S, TITLES
 

@@ -26,7 +26,7 @@ from mjxbal import envs
 from mjxbal.agents import pd_mixture
 from mjxbal.agents.pd_mixture import PDMixtureConfig
 from mjxbal.batching import sharded_vmap
-from mjxbal.envs.hoap2 import Hoap2Task
+from mjxbal.envs.hoap2.env import Hoap2Env, Hoap2Task
 from mjxbal.loops.rollout import constant, rollout
 from mjxbal.robots.hoap2 import demos
 from mjxbal.robots.hoap2.settings import Hoap2StudySettings
@@ -36,24 +36,26 @@ BOARD = (0.185, -0.13, 0.33, 0.0)   # the board's face, 7 mm ahead of the sponge
 SETTLE_S = 0.5                      # recorded after the longest demonstration ends
 
 
-def episodes(runner: Runner, name: str, env: Any, tasks: Hoap2Task, chunk: int,
-             devices: int) -> Any:
-    """One `env.max_steps` episode per task, with per-step observations (numpy)."""
-    def block(shared, task):
+def episodes(runner: Runner, name: str, env: Hoap2Env, tasks: Hoap2Task, hips: np.ndarray,
+             chunk: int, devices: int) -> Any:
+    """One `env.max_steps` episode per task, the balance chosen by its row of `hips` (the
+    env's action: 0 ankle strategy alone, 1 ankle + hip), with per-step observations
+    (numpy)."""
+    def block(shared, task, hip):
         del shared
-        run = lambda t: rollout(env, constant(0), jax.random.PRNGKey(0), t,  # noqa: E731
-                                env.max_steps, keep_steps=True)
-        return sharded_vmap(run, chunk, devices)(task)
+        run = lambda t, h: rollout(env, constant(h), jax.random.PRNGKey(0), t,  # noqa: E731
+                                   env.max_steps, keep_steps=True)
+        return sharded_vmap(run, chunk, devices)(task, hip)
 
-    return runner.blocks(name, f"{name} block", block, jnp.zeros(()), (tasks,),
+    rows = (tasks, jnp.asarray(hips, jnp.int32))
+    return runner.blocks(name, f"{name} block", block, jnp.zeros(()), rows,
                          max(chunk, 1) * 4, env.max_steps)
 
 
-def stack_tasks(paths: np.ndarray, forces: np.ndarray, durations: np.ndarray,
-                hip: float) -> Hoap2Task:
+def stack_tasks(paths: np.ndarray, forces: np.ndarray, durations: np.ndarray) -> Hoap2Task:
     """A batch of board tasks (one per path) with the study's board."""
     n = paths.shape[0]
-    return jax.vmap(lambda p, f, d: Hoap2Task.make(hip=hip, board=BOARD, path=p, force=f,
+    return jax.vmap(lambda p, f, d: Hoap2Task.make(board=BOARD, path=p, force=f,
                                                    duration=d))(
         jnp.asarray(paths, jnp.float32), jnp.asarray(forces, jnp.float32),
         jnp.asarray(durations, jnp.float32).reshape(n))
@@ -72,19 +74,19 @@ def teach(s: Hoap2StudySettings, runner: Runner) -> dict[str, Any]:
     """The four demonstrations, simulated and recorded."""
     intended = [demos.path(n) for n in demos.NAMES]
     durations = np.array([d for _, _, d in intended])
-    env = envs.make("hoap2", mode="teach", episode_time=durations.max() + SETTLE_S)
+    env = envs.make("hoap2_teach", episode_time=durations.max() + SETTLE_S)
     tasks = stack_tasks(np.stack([p for p, _, _ in intended]),
-                        np.stack([f for _, f, _ in intended]), durations, hip=1.0)
+                        np.stack([f for _, f, _ in intended]), durations)
     runner.log(f"teaching: {len(intended)} demonstrations ({env.max_steps} steps each)")
-    trace = episodes(runner, "teach", env, tasks, s.chunk, s.devices)
-    records = [resample(trace.obs[i], env.control_dt, durations[i], s.samples)
+    trace = episodes(runner, "teach", env, tasks, np.ones(len(intended)), s.chunk, s.devices)
+    records = [resample(trace.obs[i], env.dt, durations[i], s.samples)
                for i in range(len(intended))]
     return {"names": list(demos.NAMES), "durations": durations,
             "intended": np.stack([p for p, _, _ in intended]),
             "intended_force": np.stack([f for _, f, _ in intended]),
             "t": np.stack([r[0] for r in records]), "record": np.stack([r[1] for r in records]),
             "failed": trace.failed, "peak_hip_weight": trace.metrics["peak_hip_weight"],
-            "control_dt": env.control_dt}
+            "control_dt": env.dt}
 
 
 def learn(s: Hoap2StudySettings, taught: dict[str, Any]) -> dict[str, Any]:
@@ -111,12 +113,13 @@ def reproduce(s: Hoap2StudySettings, runner: Runner, taught: dict[str, Any],
               learned: dict[str, Any]) -> dict[str, Any]:
     """Each retrieved trajectory run on the robot by hybrid position/force control."""
     durations = taught["durations"]
-    env = envs.make("hoap2", mode="reproduce", episode_time=durations.max() + SETTLE_S)
-    tasks = stack_tasks(learned["position"], learned["force"], durations, hip=0.0)
+    env = envs.make("hoap2_reproduce", episode_time=durations.max() + SETTLE_S)
+    tasks = stack_tasks(learned["position"], learned["force"], durations)
     runner.log(f"reproduction: {len(durations)} trajectories")
-    trace = episodes(runner, "reproduce", env, tasks, s.chunk, s.devices)
+    trace = episodes(runner, "reproduce", env, tasks, np.zeros(len(durations)), s.chunk,
+                     s.devices)
     return {"obs": trace.obs, "end_step": trace.end_step, "failed": trace.failed,
-            "control_dt": env.control_dt}
+            "control_dt": env.dt}
 
 
 def pulls(s: Hoap2StudySettings, runner: Runner) -> dict[str, Any]:
@@ -125,11 +128,10 @@ def pulls(s: Hoap2StudySettings, runner: Runner) -> dict[str, Any]:
     angle = np.repeat(np.arange(s.directions) * 2 * np.pi / s.directions, 2)
     hip = np.tile([0.0, 1.0], s.directions)
     rate = s.pull_rate * np.stack([np.cos(angle), np.sin(angle), np.zeros_like(angle)], 1)
-    tasks = jax.vmap(lambda h, p: Hoap2Task.make(hip=h, pull=p))(
-        jnp.asarray(hip, jnp.float32), jnp.asarray(rate, jnp.float32))
+    tasks = jax.vmap(lambda p: Hoap2Task.make(pull=p))(jnp.asarray(rate, jnp.float32))
     runner.log(f"pulls: {s.directions} directions, ankle alone and ankle + hip")
-    trace = episodes(runner, "pull", env, tasks, s.chunk, s.devices)
-    held = trace.end_step * env.control_dt * s.pull_rate
+    trace = episodes(runner, "pull", env, tasks, hip, s.chunk, s.devices)
+    held = trace.end_step * env.dt * s.pull_rate
     return {"direction_deg": np.degrees(angle[::2]), "ankle": held[0::2], "ankle_hip": held[1::2],
             "ankle_fell": trace.failed[0::2], "ankle_hip_fell": trace.failed[1::2],
             "peak_hip_weight": trace.metrics["peak_hip_weight"][1::2],

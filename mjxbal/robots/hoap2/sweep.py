@@ -2,7 +2,7 @@
 board), the ankle strategy alone against ankle + hip (SPEC, "The impulse sweep").
 
 Both controllers are scripted (nothing is trained): one cell is the same push run twice
-in one vmapped program, with the hip strategy's switch off and on. A cell is survived
+in one vmapped program, with the env's action (the hip strategy's switch) off and on. A cell is survived
 when the robot has not fallen `horizon` s after the push."""
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjxbal import envs
-from mjxbal.envs.hoap2 import Hoap2Task
+from mjxbal.envs.hoap2.env import Hoap2Task
 from mjxbal.envs.push import PushTask
 from mjxbal.loops.rollout import constant, rollout
 from mjxbal.robots.hoap2.settings import Hoap2SweepSettings
@@ -51,9 +51,9 @@ class Hoap2Sweep:
         del shared, index
         push = PushTask.make(task.direction, task.impulse, self.s.push_time,
                              self.s.push_duration)
-        out = jax.vmap(lambda hip: rollout(self.env, constant(0), key,
-                                           Hoap2Task.make(push=push, hip=hip),
-                                           self.env.max_steps))(jnp.array([0.0, 1.0]))
+        out = jax.vmap(lambda hip: rollout(self.env, constant(hip), key,
+                                           Hoap2Task.make(push=push), self.env.max_steps))(
+            jnp.array([0, 1], jnp.int32))
         pick = lambda i: jax.tree.map(lambda x: x[i], out)  # noqa: E731
         return {"ankle": pick(0), "ankle_hip": pick(1)}
 

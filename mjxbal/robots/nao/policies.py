@@ -11,7 +11,7 @@ import jax.numpy as jnp
 
 from mjxbal import envs
 from mjxbal.agents import adhoc
-from mjxbal.envs.nao import ARMS_DOWN
+from mjxbal.envs.nao.env import ARMS_DOWN
 from mjxbal.loops.rollout import Policy, constant, either
 
 

@@ -10,7 +10,7 @@ import jax
 import numpy as np
 
 from mjxbal.agents.adhoc import AdhocConfig
-from mjxbal.envs.nao import ARMS_DOWN
+from mjxbal.envs.nao.env import ARMS_DOWN
 from mjxbal.files import pyplot, save_figure, write_csv, write_json
 
 PAPER_ROW = "eps0=1.0"
@@ -50,7 +50,7 @@ def _greedy_metrics(greedy: Any, rows: np.ndarray, dt: float) -> dict[str, float
 def group_summary(group: Any, name: str) -> dict[str, Any]:
     """Training and greedy-evaluation figures of the rows of `group` labelled `name`."""
     rows = _rows(group.labels, name)
-    dt = group.env.control_dt
+    dt = group.env.dt
     lengths = np.asarray(group.runs.episode_lengths, float)[rows] * dt
     done = np.asarray(group.runs.episodes_done)[rows]
     out = {
@@ -113,7 +113,7 @@ def adhoc_section(traces: dict[str, Any], out_dir: str) -> dict[str, Any]:
 
 def _training_curves(g: Any, names: list[str], out_dir: str) -> None:
     """Per-episode time balanced as CSV; Figures 6 and 9."""
-    dt = g.env.control_dt
+    dt = g.env.dt
     lengths = {n: np.asarray(g.runs.episode_lengths, float)[_rows(g.labels, n)] * dt
                for n in names}
     write_csv(os.path.join(out_dir, "nao_dqn_time_balanced.csv"), [
@@ -143,7 +143,7 @@ def _training_curves(g: Any, names: list[str], out_dir: str) -> None:
 
 def _snapshot_section(g: Any, out_dir: str) -> dict[str, Any]:
     """Figure 8: greedy rollouts of the eps0 = 1 nets saved during training."""
-    dt = g.env.control_dt
+    dt = g.env.dt
     steps = g.runs.snapshot_steps
     reached = np.asarray(g.runs.snapshot_reached)[_rows(g.labels, PAPER_ROW)]
     fig, axes = pyplot().subplots(len(steps), 1, figsize=(8, 2.2 * len(steps)), sharex=True)
@@ -177,7 +177,7 @@ def dqn_section(g: Any, out_dir: str) -> dict[str, Any]:
     if PAPER_ROW in names:
         torso, shoulder = _masked(g.greedy, _rows(g.labels, PAPER_ROW))
         _trace_figure(os.path.join(out_dir, "nao_dqn_trace.png"),
-                      np.arange(torso.shape[1]) * g.env.control_dt, torso, shoulder,
+                      np.arange(torso.shape[1]) * g.env.dt, torso, shoulder,
                       f"nao DQN final networks (eps0 = 1), {torso.shape[0]} rollouts (paper Fig. 7)")
         if g.snapshots is not None:
             payload["snapshots"] = _snapshot_section(g, out_dir)

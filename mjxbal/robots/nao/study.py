@@ -17,7 +17,8 @@ from mjxbal import envs
 from mjxbal.agents import dqn
 from mjxbal.agents.dqn import DQNConfig
 from mjxbal.batching import sharded_vmap
-from mjxbal.envs.nao import ARMS_DOWN
+from mjxbal.envs.contract import Env
+from mjxbal.envs.nao.env import ARMS_DOWN
 from mjxbal.loops import dqn as dqn_loop
 from mjxbal.loops.rollout import Trace, rollout
 from mjxbal.robots.nao import policies
@@ -42,7 +43,7 @@ GYRO_SHAPING = 0.1  # reward -= 0.1 |pitch rate|: the "reward shaping with the g
 class Group:
     """A batch of training runs that share an env: labels per row and the results."""
 
-    env: Any
+    env: Env
     labels: list[str]
     runs: Any                 # batched dqn_loop.DQNRun
     greedy: Any               # batched GreedyTrace, (rows, starts, ...) from the target nets
@@ -50,7 +51,7 @@ class Group:
     seconds: float
 
 
-def _greedy(env: Any, config: DQNConfig, params: Any, key: jax.Array,
+def _greedy(env: Env, config: DQNConfig, params: Any, key: jax.Array,
             s: NaoStudySettings) -> Trace:
     """Greedy rollouts of a batch of nets (leading axis) from `s.starts` nudged starts."""
     starts = jax.random.split(key, s.starts)
@@ -61,7 +62,7 @@ def _greedy(env: Any, config: DQNConfig, params: Any, key: jax.Array,
     return jax.jit(sharded_vmap(per_net, rows, s.devices))(params)
 
 
-def run_group(runner: Runner, env: Any, config: DQNConfig, hypers: Any, labels: list[str],
+def run_group(runner: Runner, env: Env, config: DQNConfig, hypers: Any, labels: list[str],
               key: jax.Array, s: NaoStudySettings, name: str,
               snapshot_label: str | None = None) -> Group:
     """Train a group, then roll out greedily its final nets and, for the rows labelled

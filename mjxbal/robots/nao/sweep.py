@@ -52,8 +52,8 @@ class NaoSweep:
         self.config = DQNConfig()
         self.chunk = self.block_cells = s.chunk
         self.devices = s.devices
-        self.adhoc_steps = round(s.horizon / self.adhoc_env.control_dt)
-        self.dqn_steps = round(s.horizon / self.dqn_env.control_dt)
+        self.adhoc_steps = self.adhoc_env.steps_for(s.horizon)
+        self.dqn_steps = self.dqn_env.steps_for(s.horizon)
 
     def train(self, runner: Runner, key: jax.Array) -> tuple[Any, dict[str, Any]]:
         s = self.s
@@ -63,7 +63,7 @@ class NaoSweep:
                                s.train_steps, s.segment, s.devices, "DQN")
         lengths = np.asarray(runs.episode_lengths, float)
         done = np.asarray(runs.episodes_done)
-        balanced = np.array([lengths[i, :done[i]].mean() * self.dqn_env.control_dt
+        balanced = np.array([lengths[i, :done[i]].mean() * self.dqn_env.dt
                              if done[i] else 0.0 for i in range(s.seeds)])
         runner.log(f"trained: {done.min()}-{done.max()} episodes per run, mean time "
                    f"balanced {balanced.mean():.2f} s per episode")

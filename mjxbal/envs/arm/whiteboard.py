@@ -22,10 +22,15 @@ import numpy as np
 from flax import struct
 
 from mjxbal.envs import base
-from mjxbal.envs.arm import PITCH_AXIS_HEIGHT, UPPER_ARM
-from mjxbal.envs.contract import State
+from mjxbal.envs.arm.hammer import PITCH_AXIS_HEIGHT, UPPER_ARM
+from mjxbal.envs.contract import Box, Env, Start, State, Transition
 
 TOOL = 0.29 + 0.02 + 0.015   # m from the elbow to the eraser's face
+PEAK_TORQUE = 24.8           # N·m, the motors' peak
+# u = (shoulder, elbow target angle, rad; shoulder, elbow torque, N·m), within the
+# shoulder's working range, the elbow joint's range and the motors' peak torque
+ACTION_LOW = (-1.57, -2.8, -PEAK_TORQUE, -PEAK_TORQUE)
+ACTION_HIGH = (1.57, 2.8, PEAK_TORQUE, PEAK_TORQUE)
 BOARD_X = 0.35               # m: the board's plane
 STATE_NAMES = ("yaw", "shoulder_pitch", "elbow_pitch", "yaw_torque", "shoulder_torque",
                "elbow_torque", "sensor_torque_x", "sensor_torque_y", "sensor_torque_z",
@@ -50,6 +55,7 @@ class WhiteboardConfig:
 
     control_dt: float = 0.003     # s
     episode_time: float = 3.0     # s
+    max_steps: int | None = None      # control steps: overrides episode_time when given
     kp: float = 30.0              # N·m/rad of the joint-space PD on the target angles
     kd: float = 1.0               # N·m·s/rad
     height: float = 0.3           # m: where on the board the eraser works
@@ -67,22 +73,22 @@ def pitch_ik(radial: Any, z: Any) -> tuple[Any, Any]:
     return shoulder, elbow
 
 
-class WhiteboardEnv:
-    """The erasing env (meets `contract.Env`; continuous action, `num_actions` 0)."""
+class WhiteboardEnv(Env[WipeTask]):
+    """The erasing env; `task` is a `WipeTask`; the action is the paper's u, continuous
+    (4,): target angles then torques of the shoulder and elbow pitch (clipped to
+    `action_spec`'s bounds)."""
 
     name = "arm_whiteboard"
+    config_type = WhiteboardConfig
     observation_size = len(STATE_NAMES)
-    action_size = 4
-    num_actions = 0
+    action_spec = Box((4,), ACTION_LOW, ACTION_HIGH)
     metric_names: tuple[str, ...] = ()
 
     def __init__(self, config: WhiteboardConfig = WhiteboardConfig()):
         self.config = config
         self.mj_model, self.model = base.load_model("arm_whiteboard.xml")
         m = self.mj_model
-        self.dt = float(m.opt.timestep)
-        self.n_substeps = round(config.control_dt / self.dt)
-        self.max_steps = round(config.episode_time / config.control_dt)
+        self.set_timing(config.control_dt, config.episode_time, config.max_steps)
         self.sensor = m.site("ft_sensor").id
         self.force_adr = int(m.sensor_adr[m.sensor("ft_force").id])
         self.torque_adr = int(m.sensor_adr[m.sensor("ft_torque").id])
@@ -90,10 +96,6 @@ class WhiteboardEnv:
         d.qpos[1:3] = pitch_ik(BOARD_X - 0.02, config.height)  # 2 cm off the board
         mujoco.mj_forward(m, d)
         self.standing = base.put_data(m, d)
-
-    @property
-    def control_dt(self) -> float:
-        return self.config.control_dt
 
     def default_task(self) -> WipeTask:
         return WipeTask.make()
@@ -105,20 +107,19 @@ class WhiteboardEnv:
         return jnp.concatenate([data.qpos[:3], data.qfrc_actuator[:3], torque,
                                 force_world[:1]]).astype(jnp.float32)
 
-    def reset(self, key: jax.Array, task: WipeTask) -> State:
+    def reset_env(self, key: jax.Array, task: WipeTask) -> Start:
         del key, task
-        zero = jnp.zeros((), jnp.float32)
-        return State(data=self.standing, obs=self.observe(self.standing), reward=zero, done=zero,
-                     failed=zero, nonfinite=zero, step=jnp.zeros((), jnp.int32))
+        return Start(data=self.standing, obs=self.observe(self.standing))
 
     def yaw(self, task: WipeTask, physics_step: jax.Array) -> jax.Array:
-        t = physics_step.astype(jnp.float32) * self.dt
+        t = physics_step.astype(jnp.float32) * self.sim_dt
         return task.yaw_amplitude * jnp.sin(2 * jnp.pi * task.yaw_frequency * t)
 
-    def step(self, state: State, action: jax.Array, task: WipeTask) -> State:
+    def step_env(self, state: State, action: jax.Array, task: WipeTask) -> Transition:
         """One command period: the PD on the target angles plus the torques, the yaw on
-        its sinusoid."""
+        its sinusoid. There is no reward and no failure but non-finite physics."""
         c = self.config
+        action = jnp.clip(action, jnp.asarray(ACTION_LOW), jnp.asarray(ACTION_HIGH))
 
         def before(d, k):
             tau = c.kp * (action[:2] - d.qpos[1:3]) - c.kd * d.qvel[1:3] + action[2:]
@@ -126,15 +127,4 @@ class WhiteboardEnv:
 
         data = base.substeps(self.model, state.data, self.n_substeps, before,
                              state.step * self.n_substeps)
-        finite = base.is_finite(data)
-        step = state.step + 1
-        f = lambda x: jnp.asarray(x, jnp.float32)  # noqa: E731
-        done = (~finite) | (step >= self.max_steps)
-        return State(data=data, obs=jnp.where(finite, self.observe(data), 0.0), reward=f(0.0),
-                     done=f(done), failed=f(~finite),
-                     nonfinite=jnp.maximum(state.nonfinite, f(~finite)), step=step)
-
-
-def make(**overrides: Any) -> WhiteboardEnv:
-    """The whiteboard env; keyword arguments override `WhiteboardConfig` fields."""
-    return WhiteboardEnv(dataclasses.replace(WhiteboardConfig(), **overrides))
+        return Transition(data=data, obs=self.observe(data), reward=0.0, failure=False)

@@ -23,7 +23,7 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from mjxbal.envs.hoap2_model import Hoap2Model
+from mjxbal.envs.hoap2.model import Hoap2Model
 
 BOARD_HALF_THICKNESS = 0.01
 SERVO_SPEED = 5.0   # rad/s

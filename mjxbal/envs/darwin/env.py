@@ -25,10 +25,10 @@ from flax import struct
 
 from mjxbal import physics
 from mjxbal.envs import base
-from mjxbal.envs.contract import State
-from mjxbal.envs.darwin_gait import GaitParams, leg_targets
-from mjxbal.envs.darwin_model import DarwinModel
-from mjxbal.envs.darwin_terrain import Terrain, board_angle, gap, set_terrain
+from mjxbal.envs.contract import Discrete, Env, Start, State, Transition, is_finite
+from mjxbal.envs.darwin.gait import GaitParams, leg_targets
+from mjxbal.envs.darwin.model import DarwinModel
+from mjxbal.envs.darwin.terrain import Terrain, board_angle, gap, set_terrain
 from mjxbal.envs.push import PushTask, apply_body_force, push_force
 
 OFFSET_JOINTS = ("ankle", "hip")
@@ -68,6 +68,7 @@ class DarwinConfig:
     control_dt: float = 0.15
     reading_dt: float = 0.01
     episode_time: float = 10.0
+    max_steps: int | None = None      # control steps: overrides episode_time when given
     offset_step: float = float(np.deg2rad(1.0))
     offset_limit: float = float(np.deg2rad(20.0))
     upright_band: float = float(np.deg2rad(0.5))  # |pitch| below it is "upright"
@@ -80,11 +81,14 @@ class DarwinConfig:
     servo_speed: float = 5.5       # rad/s, MX-28 no-load speed
 
 
-class DarwinEnv:
-    """The `darwin` env (meets `contract.Env`)."""
+class DarwinEnv(Env[DarwinTask]):
+    """The `darwin` env; `task` is a `DarwinTask`; the action is `Discrete(3)` (hold,
+    raise or lower the pitch offset)."""
 
     name = "darwin"
-    num_actions = 3
+    config_type = DarwinConfig
+    action_spec = Discrete(3)
+    observation_size = 2 + READINGS
     metric_names: tuple[str, ...] = ("goal", "finished", "distance")
 
     def __init__(self, config: DarwinConfig = DarwinConfig()):
@@ -95,20 +99,13 @@ class DarwinEnv:
         self.robot = robot = DarwinModel(config.offset_joint if config.welded else None)
         self.mj_model = robot.mj_model
         self.model = base.put_model(robot.mj_model)
-        self.dt = float(robot.mj_model.opt.timestep)
-        self.n_substeps = round(config.control_dt / self.dt)
-        self.per_reading = round(config.reading_dt / self.dt)
-        if (abs(self.n_substeps * self.dt - config.control_dt) > 1e-6
-                or self.n_substeps != READINGS * self.per_reading):
+        self.set_timing(config.control_dt, config.episode_time, config.max_steps)
+        self.failure_reward = config.reward_step
+        self.per_reading = round(config.reading_dt / self.sim_dt)
+        if self.n_substeps != READINGS * self.per_reading:
             raise ValueError(f"control_dt {config.control_dt} must be {READINGS} readings "
-                             f"of {config.reading_dt} s, each whole {self.dt} s steps")
-        self.max_steps = round(config.episode_time / config.control_dt)
-        self.observation_size = 2 + READINGS
+                             f"of {config.reading_dt} s, each whole {self.sim_dt} s steps")
         self.on_hips = config.offset_joint == "hip"
-
-    @property
-    def control_dt(self) -> float:
-        return self.config.control_dt
 
     def default_task(self) -> DarwinTask:
         """Stepping in place on flat ground, unpushed."""
@@ -127,15 +124,15 @@ class DarwinEnv:
                  ) -> tuple[Any, jax.Array, jax.Array]:
         """One RL period of physics: the gait at every step, a reading every 10 ms.
         Returns the data, the summed accelerometer readings and the ankle readings."""
-        max_move = self.config.servo_speed * self.dt
+        max_move = self.config.servo_speed * self.sim_dt
 
         def body(carry, k):
             d, acc = carry
             step = first + k
-            time = step.astype(jnp.float32) * self.dt
+            time = step.astype(jnp.float32) * self.sim_dt
             target = self._targets(d, time, task, offset)[self.robot.present]
             d = d.replace(ctrl=d.ctrl + jnp.clip(target - d.ctrl, -max_move, max_move))
-            d = apply_body_force(d, self.robot.torso, push_force(task.push, step, self.dt))
+            d = apply_body_force(d, self.robot.torso, push_force(task.push, step, self.sim_dt))
             d = set_terrain(d, task.terrain, time)
             d = physics.step(self.model, d)
             read = (k + 1) % self.per_reading == 0
@@ -150,7 +147,7 @@ class DarwinEnv:
         return jnp.concatenate([jnp.stack([pitch, offset]), ankles]).astype(jnp.float32)
 
     # ---- env API -----------------------------------------------------------------
-    def reset(self, key: jax.Array, task: DarwinTask) -> State:
+    def reset_env(self, key: jax.Array, task: DarwinTask) -> Start:
         """The gait's stance with the body turned by `task.start_offset` about the
         joints the offset drives (the feet stay where they stand), standing on the board
         as it lies at t = 0 when the ground does not reach the start."""
@@ -165,14 +162,11 @@ class DarwinEnv:
         target = self._targets(data, jnp.zeros(()), task, offset)
         data = data.replace(ctrl=target[self.robot.present],
                             qpos=self.robot.with_joints(data.qpos, target))
-        zero = jnp.zeros((), jnp.float32)
         ankles = jnp.full(READINGS, self.robot.ankle_pitch_of(target))
-        metrics = {"goal": zero, "finished": zero, "distance": zero}
-        return State(data=data, obs=self._observe(offset, offset, ankles), reward=zero,
-                     done=zero, failed=zero, nonfinite=zero, step=jnp.zeros((), jnp.int32),
-                     metrics=metrics, info={"offset": offset.astype(jnp.float32)})
+        return Start(data=data, obs=self._observe(offset, offset, ankles),
+                     info={"offset": offset.astype(jnp.float32)})
 
-    def step(self, state: State, action: jax.Array, task: DarwinTask) -> State:
+    def step_env(self, state: State, action: jax.Array, task: DarwinTask) -> Transition:
         """One RL period: move the offset by the action, run the physics, read the
         averaged body pitch, and score it."""
         c = self.config
@@ -180,33 +174,20 @@ class DarwinEnv:
         offset = jnp.clip(state.info["offset"] + delta, -c.offset_limit, c.offset_limit)
         data, acc, ankles = self._physics(state.data, task, offset,
                                           state.step * self.n_substeps)
-        finite = base.is_finite(data)
-        pitch = self.robot.pitch_from_accelerometer(acc)
-        obs = jnp.where(finite, self._observe(pitch, offset, ankles), 0.0)
-        time = (state.step + 1).astype(jnp.float32) * c.control_dt
+        finite = is_finite(data)
+        obs = self._observe(self.robot.pitch_from_accelerometer(acc), offset, ankles)
+        time = (state.step + 1).astype(jnp.float32) * self.dt
         points = self.robot.failure_points(data)
-        fallen = ((self.robot.tilt(data) > c.fall_angle)
-                  | (gap(task.terrain, time, points) < 0.0).any() | ~finite)
+        fallen = (self.robot.tilt(data) > c.fall_angle) | (gap(task.terrain, time, points) < 0.0).any()
         goal = (jnp.abs(obs[0]) < c.upright_band) & finite
-        reward = jnp.where(goal, c.reward_goal, c.reward_step)
-        step = state.step + 1
-        failed = jnp.maximum(state.failed, fallen.astype(jnp.float32))
         distance = jnp.where(finite, self.robot.pelvis_x(data), 0.0)
+        finished = (distance >= task.finish_x) & ~fallen & finite
         metrics = {"goal": jnp.maximum(state.metrics["goal"], goal.astype(jnp.float32)),
-                   "finished": jnp.maximum(state.metrics["finished"],
-                                           ((distance >= task.finish_x) & ~fallen)
-                                           .astype(jnp.float32)),
-                   "distance": distance.astype(jnp.float32)}
-        ended = (failed > 0) | (step >= self.max_steps) | (c.end_at_goal & goal)
-        return State(data=data, obs=obs, reward=reward.astype(jnp.float32),
-                     done=ended.astype(jnp.float32), failed=failed,
-                     nonfinite=jnp.maximum(state.nonfinite, (~finite).astype(jnp.float32)),
-                     step=step, metrics=metrics, info={"offset": offset.astype(jnp.float32)})
+                   "finished": jnp.maximum(state.metrics["finished"], finished.astype(jnp.float32)),
+                   "distance": distance}
+        return Transition(data=data, obs=obs, reward=jnp.where(goal, c.reward_goal, c.reward_step),
+                          failure=fallen, metrics=metrics,
+                          info={"offset": offset.astype(jnp.float32)}, end=c.end_at_goal & goal)
 
 
-def make(**overrides: Any) -> DarwinEnv:
-    """The `darwin` env; keyword arguments override `DarwinConfig` fields."""
-    return DarwinEnv(dataclasses.replace(DarwinConfig(), **overrides))
-
-
-__all__ = ["DarwinConfig", "DarwinEnv", "DarwinTask", "Terrain", "make"]
+__all__ = ["DarwinConfig", "DarwinEnv", "DarwinTask", "Terrain"]

@@ -27,7 +27,7 @@ import numpy as np
 from flax import struct
 
 from mjxbal.envs import base
-from mjxbal.envs.contract import State
+from mjxbal.envs.contract import Discrete, Env, Start, State, Transition
 
 UPPER_ARM, FOREARM = 0.223, 0.290   # m
 PITCH_AXIS_HEIGHT = 0.055           # m above the base: the shoulder link
@@ -88,21 +88,22 @@ def end_effector(q: Any) -> Any:
     return lib.stack([x, z], axis=-1)
 
 
-class ArmEnv:
-    """The hammering env (meets `contract.Env`); `task` is a `HammerTask`."""
+class ArmEnv(Env[HammerTask]):
+    """The hammering env; `task` is a `HammerTask`; the action is one of the 4 on/off
+    combinations of the two motors (`motor_torques`), 0 = both off."""
 
     name = "arm"
+    config_type = ArmConfig
     observation_size = 4
-    num_actions = 4
+    action_spec = Discrete(4)
     metric_names = METRICS
 
     def __init__(self, config: ArmConfig = ArmConfig()):
         self.config = config
         self.mj_model, self.model = base.load_model("arm.xml")
         m = self.mj_model
-        self.dt = float(m.opt.timestep)
-        self.n_substeps = round(config.control_dt / self.dt)
-        self.max_steps = config.max_steps
+        self.set_timing(config.control_dt, max_steps=config.max_steps)
+        self.failure_reward = config.reward_missed
         self.ee_pos = int(m.sensor_adr[m.sensor("ee_pos").id])
         self.ee_vel = int(m.sensor_adr[m.sensor("ee_vel").id])
         d = mujoco.MjData(m)
@@ -110,62 +111,45 @@ class ArmEnv:
         mujoco.mj_forward(m, d)
         self.standing = base.put_data(m, d)
 
-    @property
-    def control_dt(self) -> float:
-        return self.config.control_dt
-
     def default_task(self) -> HammerTask:
         return HammerTask.make()
 
-    def reset(self, key: jax.Array, task: HammerTask) -> State:
+    def reset_env(self, key: jax.Array, task: HammerTask) -> Start:
         """At rest at the start pose (nothing random: the robot is put there)."""
         del key, task
-        zero = jnp.zeros((), jnp.float32)
         data = self.standing
-        obs = jnp.concatenate([data.qpos[1:3], data.qvel[1:3]]).astype(jnp.float32)
-        return State(data=data, obs=obs, reward=zero, done=zero, failed=zero, nonfinite=zero,
-                     step=jnp.zeros((), jnp.int32), metrics={m: zero for m in METRICS})
+        return Start(data=data, obs=jnp.concatenate([data.qpos[1:3], data.qvel[1:3]]))
 
     def motor_torques(self, action: jax.Array) -> jax.Array:
         """(motor 1, motor 2) torques of a discrete action."""
         bits = jnp.stack([action % 2, action // 2]).astype(jnp.float32)
         return self.config.torque * bits
 
-    def step(self, state: State, action: jax.Array, task: HammerTask) -> State:
+    def step_env(self, state: State, action: jax.Array, task: HammerTask) -> Transition:
         """One command period with the action's motor torques, then the arrival test."""
         torques = self.motor_torques(action)
         ctrl = jnp.concatenate([torques, jnp.zeros(1)])
         data = base.substeps(self.model, state.data, self.n_substeps,
                              lambda d, k: d.replace(ctrl=ctrl), state.step * self.n_substeps)
-        finite = base.is_finite(data)
         qd = data.qvel
         # the elbow motor turns with the forearm's absolute angle (belt from the shoulder)
         power = qd[1] * torques[0] + (qd[1] + qd[2]) * torques[1]
-        energy = state.metrics["energy"] - power * self.config.control_dt
-        return self._score(state, data, finite, energy, task)
+        energy = state.metrics["energy"] - power * self.dt
+        return self._score(state, data, energy, task)
 
-    def _score(self, state: State, data: Any, finite: jax.Array, energy: jax.Array,
-               task: HammerTask) -> State:
+    def _score(self, state: State, data: Any, energy: jax.Array, task: HammerTask) -> Transition:
+        """The arrival test: the nail region reached (inside the window or not), the
+        table touched or the step cap passed without it (a miss); Table III's rewards."""
         c = self.config
         pos = data.sensordata[self.ee_pos:self.ee_pos + 3]
         vz = data.sensordata[self.ee_vel + 2]
         reached = (jnp.hypot(pos[0] - c.target[0], pos[2] - c.target[1]) < c.target_radius)
         table = pos[2] < 0.0
-        step = state.step + 1
-        missed = (~finite) | (table & ~reached) | ((step >= self.max_steps) & ~reached)
+        missed = (table & ~reached) | ((state.step + 1 >= self.max_steps) & ~reached)
         in_window = reached & (vz >= task.window_low) & (vz <= task.window_high)
-        done = reached | missed
         hit_reward = jnp.where(in_window, c.reward_in_window, c.reward_outside_window) + energy
         reward = jnp.where(reached, hit_reward, jnp.where(missed, c.reward_missed, 0.0))
-        f = lambda x: jnp.asarray(x, jnp.float32)  # noqa: E731
-        obs = jnp.where(finite, jnp.concatenate([data.qpos[1:3], data.qvel[1:3]]), 0.0)
-        metrics = {"table": f(table & ~reached), "reached": f(reached), "in_window": f(in_window),
-                   "arrival_velocity": f(jnp.where(reached, vz, 0.0)), "energy": f(energy)}
-        return State(data=data, obs=f(obs), reward=f(reward), done=f(done), failed=f(missed),
-                     nonfinite=jnp.maximum(state.nonfinite, f(~finite)), step=step,
-                     metrics=metrics)
-
-
-def make(**overrides: Any) -> ArmEnv:
-    """The `arm` env; keyword arguments override `ArmConfig` fields."""
-    return ArmEnv(dataclasses.replace(ArmConfig(), **overrides))
+        metrics = {"table": table & ~reached, "reached": reached, "in_window": in_window,
+                   "arrival_velocity": jnp.where(reached, vz, 0.0), "energy": energy}
+        return Transition(data=data, obs=jnp.concatenate([data.qpos[1:3], data.qvel[1:3]]),
+                          reward=reward, failure=missed, metrics=metrics, end=reached)

@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 
 from mjxbal.envs import base
-from mjxbal.envs.darwin_gait import GaitParams, foot_positions, leg_targets
+from mjxbal.envs.darwin.gait import GaitParams, foot_positions, leg_targets
 
 LEGS = tuple(f"{side}_{j}" for side in ("left", "right") for j in
              ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll"))

@@ -26,7 +26,7 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from mjxbal.envs.hoap2_model import FOOT_HALF, HIP_HALF_WIDTH, SOLE_AHEAD, Hoap2Model
+from mjxbal.envs.hoap2.model import FOOT_HALF, HIP_HALF_WIDTH, SOLE_AHEAD, Hoap2Model
 
 GRAVITY = 9.81
 

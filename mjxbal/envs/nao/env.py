@@ -19,15 +19,15 @@ from __future__ import annotations
 
 import dataclasses
 from importlib import resources
-from typing import Any
 
 import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from mjxbal.envs import base, nao_sole
-from mjxbal.envs.contract import State
+from mjxbal.envs import base
+from mjxbal.envs.contract import Box, Discrete, Env, Start, State, Transition
+from mjxbal.envs.nao import sole
 from mjxbal.envs.push import PushTask, apply_body_force, push_force
 
 ARM_JOINTS = ("left_shoulder_pitch", "right_shoulder_pitch")
@@ -48,19 +48,19 @@ class NaoConfig:
     shoulder_speed: float = 8.3       # rad/s, NAO ShoulderPitch
     init_rate: float = 0.05           # rad/s: the start's pitch-rate nudge is U(-a, a)
     reward_gyro: float = 0.0          # optional shaping: reward -= reward_gyro * |rate|
-    peak_from_heel: float = nao_sole.DEFAULT_PEAK_FROM_HEEL  # where the sole is thickest
+    peak_from_heel: float = sole.DEFAULT_PEAK_FROM_HEEL  # where the sole is thickest
     actions: str = "arm_steps"        # or "shoulder_angle" (see the module docstring)
 
 
 def _load(peak_from_heel: float) -> mujoco.MjModel:
     """The MJCF with soles whose thickest point is `peak_from_heel` of the foot length
-    from the heel, placed under the standing centre of mass (see `nao_sole`)."""
+    from the heel, placed under the standing centre of mass (see `sole`)."""
     text = resources.files("mjxbal.assets").joinpath("nao.xml").read_text()
     probe = mujoco.MjSpec.from_string(text).compile()
     d = mujoco.MjData(probe)
     mujoco.mj_forward(probe, d)
     peak_x = float(d.subtree_com[probe.body("torso").id][0])
-    radius, centre, verts = nao_sole.parts(peak_x, peak_from_heel)
+    radius, centre, verts = sole.parts(peak_x, peak_from_heel)
     spec = mujoco.MjSpec.from_string(text)  # fresh: a compiled spec keeps its mesh hulls
     for mesh in spec.meshes:
         mesh.uservert = verts.ravel().tolist()
@@ -71,13 +71,15 @@ def _load(peak_from_heel: float) -> mujoco.MjModel:
     return spec.compile()
 
 
-class NaoEnv:
-    """The `nao` balance env (meets `contract.Env`): pure `reset(key, task)`,
-    `step(state, action, task)` and `step_target(state, target, task)`; `task` is a
-    `PushTask` (zero impulse for the paper's unperturbed task; vmap over it for a push
-    sweep)."""
+class NaoEnv(Env[PushTask]):
+    """The `nao` balance env: pure `reset(key, task)`, `step(state, action, task)` and
+    `step_target(state, target, task)`; `task` is a `PushTask` (zero impulse for the
+    paper's unperturbed task; vmap over it for a push sweep). The action is
+    `Discrete(2)` in "arm_steps" mode and the commanded shoulder angle (a float, rad,
+    within the joint's range) in "shoulder_angle" mode."""
 
     name = "nao"
+    config_type = NaoConfig
     observation_size = 3
     metric_names: tuple[str, ...] = ()
 
@@ -85,16 +87,11 @@ class NaoEnv:
         if config.actions not in ACTION_MODES:
             raise ValueError(f"actions must be one of {ACTION_MODES}, got {config.actions!r}")
         self.config = config
-        self.num_actions = 2 if config.actions == "arm_steps" else 0
         m = _load(config.peak_from_heel)
         self.mj_model = m
         self.model = base.put_model(m)
-        self.dt = float(m.opt.timestep)
-        self.n_substeps = round(config.control_dt / self.dt)
-        if self.n_substeps < 1 or abs(self.n_substeps * self.dt - config.control_dt) > 1e-3:
-            raise ValueError(f"control_dt {config.control_dt} is not a whole number of "
-                             f"{self.dt} s physics steps")
-        self.max_steps = int(config.max_steps)
+        self.set_timing(config.control_dt, max_steps=config.max_steps)
+        self.failure_reward = -config.fall_angle   # what the step that falls past it earns
         self.torso = m.body("torso").id
         self.arm_qadr = np.array([m.jnt_qposadr[m.joint(j).id] for j in ARM_JOINTS])
         self.pitch_dof = 4  # free joint dofs: vx vy vz wx wy wz -> wy is index 4
@@ -107,15 +104,13 @@ class NaoEnv:
         self._shoulders = [sensor("left_shoulder")[0], sensor("right_shoulder")[0]]
         self.joint_low = float(m.jnt_range[m.joint(ARM_JOINTS[0]).id][0])
         self.joint_high = float(m.jnt_range[m.joint(ARM_JOINTS[0]).id][1])
+        self.action_spec = (Discrete(2) if config.actions == "arm_steps"
+                            else Box((), self.joint_low, self.joint_high))
         d = mujoco.MjData(m)
         d.ctrl[:] = ARMS_DOWN
         mujoco.mj_forward(m, d)
         self.standing = base.put_data(m, d)
         self.total_mass = float(m.body_subtreemass[self.torso])
-
-    @property
-    def control_dt(self) -> float:
-        return self.config.control_dt
 
     def default_task(self) -> PushTask:
         """No push: the paper's task."""
@@ -131,7 +126,7 @@ class NaoEnv:
         return jnp.stack([pitch, rate, shoulder])
 
     # ---- env API ---------------------------------------------------------------
-    def reset(self, key: jax.Array, task: PushTask) -> State:
+    def reset_env(self, key: jax.Array, task: PushTask) -> Start:
         """The paper's start: standing on the sole's thickest point, arms down, with a
         pitch-rate nudge U(-init_rate, init_rate) drawn from `key` (the real robot's
         small disturbances, which make it fall "randomly forwards or backwards")."""
@@ -139,48 +134,39 @@ class NaoEnv:
         rate = self.config.init_rate * jax.random.uniform(key, (), minval=-1.0, maxval=1.0)
         data = self.standing
         data = data.replace(qvel=data.qvel.at[self.pitch_dof].set(rate))
-        obs = jnp.stack([jnp.zeros(()), rate, jnp.asarray(ARMS_DOWN)]).astype(jnp.float32)
-        zero = jnp.zeros((), jnp.float32)
-        return State(data=data, obs=obs, reward=zero, done=zero, failed=zero, nonfinite=zero,
-                     step=jnp.zeros((), jnp.int32),
-                     info={"target": jnp.asarray(ARMS_DOWN, jnp.float32)})
+        obs = jnp.stack([jnp.zeros(()), rate, jnp.asarray(ARMS_DOWN)])
+        return Start(data=data, obs=obs, info={"target": jnp.asarray(ARMS_DOWN, jnp.float32)})
 
-    def step(self, state: State, action: jax.Array, task: PushTask) -> State:
+    def step_env(self, state: State, action: jax.Array, task: PushTask) -> Transition:
         """One control period. "arm_steps": action 0 moves the commanded shoulder angle
         5 degrees back (+), 1 moves it 5 degrees forward (-), within the joint's range;
         "shoulder_angle": `action` is the commanded angle."""
         if self.config.actions == "shoulder_angle":
-            return self.step_target(state, action, task)
+            return self._toward(state, action, task)
         delta = jnp.where(action == 0, self.config.arm_step, -self.config.arm_step)
         target = jnp.clip(state.info["target"] + delta, self.joint_low, self.joint_high)
-        return self.step_target(state, target, task)
+        return self._toward(state, target, task)
 
-    def step_target(self, state: State, target: jax.Array, task: PushTask) -> State:
-        """One control period with the shoulders commanded to `target` rad."""
+    def step_target(self, state: State, target: jax.Array, task: PushTask | None = None) -> State:
+        """One control period with the shoulders commanded to `target` rad, in either
+        action mode (the ad-hoc controller's and the arms-still baseline's way in)."""
+        shoulder = Box((), self.joint_low, self.joint_high).check(self.name, target)
+        task = self.default_task() if task is None else task
+        return self._finish(state, self._toward(state, shoulder, task))
+
+    def _toward(self, state: State, target: jax.Array, task: PushTask) -> Transition:
         target = jnp.clip(target, self.joint_low, self.joint_high)
-        max_move = self.config.shoulder_speed * self.dt
+        max_move = self.config.shoulder_speed * self.sim_dt
 
         def before(d, k):
             ctrl = d.ctrl + jnp.clip(target - d.ctrl, -max_move, max_move)
             d = d.replace(ctrl=ctrl)
-            return apply_body_force(d, self.torso, push_force(task, k, self.dt))
+            return apply_body_force(d, self.torso, push_force(task, k, self.sim_dt))
 
         data = base.substeps(self.model, state.data, self.n_substeps, before,
                              state.step * self.n_substeps)
-        finite = base.is_finite(data)
-        obs = jnp.where(finite, self.observe(data), 0.0)
+        obs = self.observe(data)
         c = self.config
-        failed_now = (jnp.abs(obs[0]) > c.fall_angle) | (~finite)
-        reward = -jnp.abs(obs[0]) - c.reward_gyro * jnp.abs(obs[1])
-        step = state.step + 1
-        failed = jnp.maximum(state.failed, failed_now.astype(jnp.float32))
-        done = jnp.maximum(failed, (step >= self.max_steps).astype(jnp.float32))
-        return State(data=data, obs=obs.astype(jnp.float32), reward=reward.astype(jnp.float32),
-                     done=done, failed=failed,
-                     nonfinite=jnp.maximum(state.nonfinite, (~finite).astype(jnp.float32)),
-                     step=step, info={"target": target.astype(jnp.float32)})
-
-
-def make(**overrides: Any) -> NaoEnv:
-    """The `nao` env; keyword arguments override `NaoConfig` fields."""
-    return NaoEnv(dataclasses.replace(NaoConfig(), **overrides))
+        return Transition(data=data, obs=obs, failure=jnp.abs(obs[0]) > c.fall_angle,
+                          reward=-jnp.abs(obs[0]) - c.reward_gyro * jnp.abs(obs[1]),
+                          info={"target": target.astype(jnp.float32)})

@@ -1,7 +1,7 @@
 """`ars`: a 70 kg humanoid standing on flat feet, pushed on the trunk, that may swing
 its arms to keep its balance (the arm rotation strategy; SPEC section 1).
 
-The legs run the fixed standing controller of `ars_balance`; the agent's discrete action
+The legs run the fixed standing controller of `balance`; the agent's discrete action
 picks shoulder torques. Observations are the paper's four features, each as a forward
 (x) and a leftward (y) component:
 
@@ -13,16 +13,16 @@ the lean being the trunk's tilt from vertical.
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
 
 import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from mjxbal.envs import ars_balance, base
-from mjxbal.envs.ars_layout import ARM_JOINTS, FEATURE_NAMES, arm_actions
-from mjxbal.envs.contract import State
+from mjxbal.envs import base
+from mjxbal.envs.ars import balance
+from mjxbal.envs.ars.layout import ARM_JOINTS, FEATURE_NAMES, arm_actions
+from mjxbal.envs.contract import Discrete, Env, Start, State, Transition
 from mjxbal.envs.push import PushTask, apply_body_force, push_force
 
 LEG_JOINTS = ("hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
@@ -40,6 +40,7 @@ class ArsConfig:
 
     control_dt: float = 0.02          # the agent acts at 50 Hz
     episode_time: float = 2.0         # s; push at 0.2 s, then 1.7 s to recover (falls show within 1 s)
+    max_steps: int | None = None      # control steps: overrides episode_time when given
     arm_torque: float = 40.0          # N·m per shoulder joint for a non-zero action
     arm_hold_kp: float = 100.0        # arms held at their sides by a PD ...
     arm_hold_kd: float = 10.0         # ... which the ARS torques add to
@@ -54,31 +55,30 @@ class ArsConfig:
     calm_speed: float = 0.05          # m/s of the CoM and ...
     calm_rate: float = 0.1            # ... rad/s of the trunk under which the robot is "calm"
     init_noise: float = 0.0           # std of joint-angle noise at reset, rad
-    gains: ars_balance.BalanceGains = ars_balance.BalanceGains()
+    gains: balance.BalanceGains = balance.BalanceGains()
 
 
-class ArsEnv:
-    """The `ars` push-recovery env (meets `contract.Env`): `reset(key, task)` and
-    `step(state, action, task)` are pure; `task` is a `PushTask` (vmap over it for a
-    grid of pushes)."""
+class ArsEnv(Env[PushTask]):
+    """The `ars` push-recovery env: `task` is a `PushTask` (vmap over it for a grid of
+    pushes); the action is one of the 9 arm swings (`actions`), 0 = arms held."""
 
     name = "ars"
+    config_type = ArsConfig
     metric_names = ("floor_contact",)
+    observation_size = len(FEATURE_NAMES)
 
     def __init__(self, config: ArsConfig = ArsConfig()):
         self.config = config
         self.mj_model, self.model = base.load_model("ars_humanoid.xml")
         m = self.mj_model
-        self.dt = float(m.opt.timestep)
-        self.n_substeps = int(round(config.control_dt / self.dt))
-        self.max_steps = int(round(config.episode_time / config.control_dt))
+        self.set_timing(config.control_dt, config.episode_time, config.max_steps)
+        self.failure_reward = config.reward_fail
         self.actions = jnp.asarray(np.array(arm_actions(), np.float32))
-        self.num_actions = int(self.actions.shape[0])
+        self.action_spec = Discrete(int(self.actions.shape[0]))
         acts = np.asarray(self.actions)
         mirrored = acts * np.array([1.0, -1.0], np.float32)
-        self._mirror_action = jnp.asarray(
+        self.mirror_action = jnp.asarray(
             [int(np.flatnonzero((acts == m).all(1))[0]) for m in mirrored], jnp.int32)
-        self.observation_size = len(FEATURE_NAMES)
         self.feature_low = jnp.asarray(config.feature_low, jnp.float32)
         self.feature_high = jnp.asarray(config.feature_high, jnp.float32)
 
@@ -115,10 +115,6 @@ class ArsEnv:
         mujoco.mj_forward(m, standing)
         self.standing = base.put_data(m, standing)
 
-    @property
-    def control_dt(self) -> float:
-        return self.config.control_dt
-
     def default_task(self) -> PushTask:
         """No push: the robot standing undisturbed."""
         return PushTask.make()
@@ -127,9 +123,9 @@ class ArsEnv:
     def mirror(self, obs: jax.Array, action: jax.Array) -> tuple[jax.Array, jax.Array]:
         """The same transition seen in a mirror (y -> -y): the robot is laterally
         symmetric, so a learner may train on both. Leftward features flip sign and the
-        shoulder-roll direction of the action flips; pitch is unchanged."""
+        shoulder-roll direction of the action flips (`mirror_action`); pitch is unchanged."""
         sign = jnp.asarray([1.0, -1.0] * 4, jnp.float32)
-        return obs * sign, self._mirror_action[action]
+        return obs * sign, self.mirror_action[action]
 
     # ---- sensing ---------------------------------------------------------------
     def _kinematics(self, data):
@@ -151,7 +147,7 @@ class ArsEnv:
         com, com_vel, ankle_mid, _, tilt, tilt_rate = self._kinematics(data)
         q = {j: data.qpos[a] for j, a in self.leg_q.items()}
         qd = {j: data.qvel[a] for j, a in self.leg_v.items()}
-        legs = ars_balance.leg_torques(self.config.gains, q, qd, ankle_mid, com, com_vel,
+        legs = balance.leg_torques(self.config.gains, q, qd, ankle_mid, com, com_vel,
                                        tilt, tilt_rate)
         ctrl = jnp.zeros(self.mj_model.nu, jnp.float32)
         for j, ids in self.leg_act.items():
@@ -164,7 +160,7 @@ class ArsEnv:
         return jnp.clip(ctrl, self.ctrl_low, self.ctrl_high)
 
     # ---- env API ---------------------------------------------------------------
-    def reset(self, key: jax.Array, task: PushTask) -> State:
+    def reset_env(self, key: jax.Array, task: PushTask) -> Start:
         """Standing still, arms at the sides; with `config.init_noise`, leg joint angles
         perturbed by Gaussian noise drawn from `key`."""
         del task
@@ -173,45 +169,28 @@ class ArsEnv:
             noise = self.config.init_noise * jax.random.normal(key, (len(self.leg_qpos_adr),))
             data = base.mjx.forward(self.model, data.replace(
                 qpos=data.qpos.at[self.leg_qpos_adr].add(noise)))
-        zero = jnp.zeros((), jnp.float32)
-        return State(data=data, obs=self.features(data), reward=zero, done=zero,
-                     failed=zero, nonfinite=zero, step=jnp.zeros((), jnp.int32),
-                     metrics={"floor_contact": zero})
+        return Start(data=data, obs=self.features(data))
 
-    def step(self, state: State, action: jax.Array, task: PushTask) -> State:
+    def step_env(self, state: State, action: jax.Array, task: PushTask) -> Transition:
         """One control period: hold the arm action, run the leg controller and the push
-        at the physics rate, then score the new state."""
+        at the physics rate, then score the new state (the paper's rewards)."""
 
         def before(d, k):
             d = d.replace(ctrl=self._ctrl(d, action))
-            return apply_body_force(d, self.trunk, push_force(task, k, self.dt))
+            return apply_body_force(d, self.trunk, push_force(task, k, self.sim_dt))
 
         data = base.substeps(self.model, state.data, self.n_substeps, before,
                              state.step * self.n_substeps)
         obs = self.features(data)
-        finite = base.is_finite(data)
-        obs = jnp.where(finite, obs, 0.0)
         in_range = ((obs >= self.feature_low) & (obs <= self.feature_high)).all()
         gap = base.floor_gap(data, self.forbidden_geoms, self._forbidden_type,
                              self._forbidden_size)
         contact = (gap <= 0.0).any().astype(jnp.float32)
-        failed_now = (~in_range) | (contact > 0) | (~finite)
-
+        failed_now = (~in_range) | (contact > 0)
         c = self.config
         calm = (jnp.abs(obs[2:4]).max() < c.calm_speed) & (jnp.abs(obs[6:8]).max() < c.calm_rate)
         reward = jnp.where(failed_now, c.reward_fail,
                            jnp.where(calm, c.reward_calm, c.reward_alive))
-        step = state.step + 1
-        failed = jnp.maximum(state.failed, failed_now.astype(jnp.float32))
-        done = jnp.maximum(failed, (step >= self.max_steps).astype(jnp.float32))
-        return State(data=data, obs=obs, reward=reward.astype(jnp.float32), done=done,
-                     failed=failed,
-                     nonfinite=jnp.maximum(state.nonfinite, (~finite).astype(jnp.float32)),
-                     step=step,
-                     metrics={"floor_contact": jnp.maximum(state.metrics["floor_contact"],
-                                                           contact)})
-
-
-def make(**overrides: Any) -> ArsEnv:
-    """The `ars` env; keyword arguments override `ArsConfig` fields."""
-    return ArsEnv(dataclasses.replace(ArsConfig(), **overrides))
+        return Transition(data=data, obs=obs, reward=reward, failure=failed_now,
+                          metrics={"floor_contact": jnp.maximum(state.metrics["floor_contact"],
+                                                                contact)})

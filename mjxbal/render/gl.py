@@ -1,0 +1,35 @@
+"""Whether MuJoCo can draw here, asked before any clip is made: the GL back end is
+probed in a child process (one that cannot start may abort its process rather than
+raise), and what to set when it cannot is said in one line."""
+from __future__ import annotations
+
+import os
+
+GL_HINT = ("set MUJOCO_GL=egl (a GPU driver or Mesa's EGL) or MUJOCO_GL=osmesa "
+           "(Mesa's software renderer)")
+
+
+PROBE = ("import mujoco; m = mujoco.MjModel.from_xml_string('<mujoco/>'); "
+         "r = mujoco.Renderer(m, 16, 16); r.update_scene(mujoco.MjData(m)); r.render()")
+
+
+def gl_problem() -> str:
+    """Why MuJoCo cannot draw here (one line naming MUJOCO_GL), or "" if it can. The
+    probe runs in a child process: a GL back end that cannot start may abort its process
+    rather than raise."""
+    import subprocess
+    import sys
+
+    if "DISPLAY" not in os.environ and "WAYLAND_DISPLAY" not in os.environ:
+        os.environ.setdefault("MUJOCO_GL", "egl")
+    backend = os.environ.get("MUJOCO_GL", "glfw")
+    try:
+        probe = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True,
+                               timeout=60)
+    except subprocess.TimeoutExpired:
+        return f"cannot draw with MUJOCO_GL={backend} (no GL context within 60 s); {GL_HINT}"
+    if probe.returncode == 0:
+        return ""
+    lines = [ln for ln in probe.stderr.strip().splitlines() if ln.strip()]
+    reason = lines[-1].strip() if lines else f"exit code {probe.returncode}"
+    return f"cannot draw with MUJOCO_GL={backend} ({reason[:160]}); {GL_HINT}"
