@@ -103,10 +103,14 @@ def test_gait_walks_forward_for_ten_seconds_without_falling(walked):
 
 
 def test_accelerometer_pitch_equals_torso_pitch_on_a_board_at_rest(walked):
+    """To the sensor's resolution: whole 10-bit ADC counts over +-4 g, one count about
+    0.45 degrees of pitch near upright."""
+    from mjxbal.envs.darwin.model import ACC_LSB
+
     _, out = walked
     assert out["failed"][1, -1] == 0
     acc, true = np.rad2deg(out["acc_pitch"][1, -5:]), np.rad2deg(out["pitch"][1, -5:])
-    np.testing.assert_allclose(acc, true, atol=0.05)
+    np.testing.assert_allclose(acc, true, atol=np.rad2deg(ACC_LSB / 9.81))
     assert true.mean() == pytest.approx(-10.0, abs=1.5)   # leaning back with the board
 
 

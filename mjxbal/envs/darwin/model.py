@@ -22,6 +22,10 @@ FAILURE_BODIES = ("head", "left_calf", "right_calf", "left_lower_arm", "right_lo
 SOLE_GEOMS = tuple(f"{side}_{c}" for side in ("left", "right")
                    for c in ("toe_in", "toe_out", "heel_in", "heel_out"))
 ANKLE_TO_SOLE = 0.0335
+# The CM-730's accelerometer: 10-bit ADC counts, 512 = 0 g, over -4 g .. +4 g
+ADC_COUNTS = 1024
+ACC_RANGE = 4.0 * 9.81                       # m/s² at either end
+ACC_LSB = 2.0 * ACC_RANGE / ADC_COUNTS       # m/s² per count
 
 
 def stance_angles() -> np.ndarray:
@@ -132,7 +136,11 @@ class DarwinModel:
 
     # ---- sensing ---------------------------------------------------------------
     def accelerometer(self, d: Any) -> jax.Array:
-        return d.sensordata[self._acc:self._acc + 3]
+        """The accelerometer's reading (3,), m/s², as the real sensor gives it: whole ADC
+        counts (`ACC_LSB` each, clipped to its range). Round-off in the physics then
+        moves a reading only where it crosses a count's edge, as on the robot."""
+        counts = jnp.round(d.sensordata[self._acc:self._acc + 3] / ACC_LSB)
+        return jnp.clip(counts, -ADC_COUNTS // 2, ADC_COUNTS // 2 - 1) * ACC_LSB
 
     def gyro(self, d: Any) -> jax.Array:
         """(roll rate, pitch rate) of the torso, rad/s, + tipping right / forward."""
