@@ -50,6 +50,7 @@ def two_processes(tmp_path_factory):
     return out, procs, results
 
 
+@pytest.mark.slow  # two processes compiling the sweep each: minutes
 @pytest.mark.timeout(600)
 def test_two_processes_give_the_one_process_table(two_processes, tmp_path):
     """Two processes of one device each give the table of one process on one device,
@@ -69,7 +70,8 @@ def test_two_processes_give_the_one_process_table(two_processes, tmp_path):
     assert rows(out) == rows(one)
 
 
-@pytest.mark.parametrize("victim", [1, pytest.param(0, marks=pytest.mark.slow)])
+@pytest.mark.slow
+@pytest.mark.parametrize("victim", [1, 0])
 @pytest.mark.timeout(300)
 def test_a_killed_peer_ends_the_run_with_one_line(two_processes, tmp_path, victim):
     """One process is killed (the other, or the coordinator itself) while the job

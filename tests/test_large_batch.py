@@ -31,6 +31,7 @@ SCRIPT = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow  # guards a jax bump (jax#36927): run by .ci/run's slow stage
 @pytest.mark.timeout(500)
 def test_8192_env_steps_complete_and_ignore_chunk_size():
     r = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True,

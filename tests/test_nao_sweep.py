@@ -5,6 +5,7 @@ import subprocess
 import pytest
 
 
+@pytest.mark.slow  # its own sweep programs: minutes of compiling (ars's sweep is the default run's)
 @pytest.mark.timeout(480)
 def test_tiny_nao_sweep_writes_three_controllers(tmp_path, python):
     out = tmp_path / "nao"
