@@ -9,8 +9,9 @@ differ only in fields the study can vmap over (its `traced` fields, e.g. an expl
 rate held as an array) form one group and are run by one call, one compiled program;
 readings whose changes alter shapes or programs run one group each, in turn, each
 under its own checkpoint scope (`Runner.scope`, named after the group's first reading),
-so a killed study resumes every reading where it stopped. `write` then gives `readings.csv`, `readings.json` and a
-Markdown table for the paper's page. Nothing here knows a robot."""
+so a killed study resumes every reading where it stopped. `write` then gives
+`readings.csv`, `readings.json` and a Markdown table for the paper's page. Nothing here
+knows a robot."""
 from __future__ import annotations
 
 import dataclasses
