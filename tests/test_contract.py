@@ -106,3 +106,10 @@ def test_the_physics_step_is_native_mujocos_on_visited_states(name):
         mujoco.mj_step(m, d)
         np.testing.assert_allclose(np.asarray(stepped.qpos[i]), d.qpos, atol=2e-4)
         np.testing.assert_allclose(np.asarray(stepped.qvel[i]), d.qvel, atol=2e-2, rtol=2e-2)
+
+
+def test_a_discrete_value_out_of_range_is_clipped_the_same_way_for_every_env():
+    spec = Discrete(3)
+    got = [int(spec.check("x", jnp.int32(v))) for v in (-1, 0, 2, 7)]
+    assert got == [0, 0, 2, 2]
+    assert Box((2,)).check("x", np.zeros(2, np.float64)).dtype == jnp.float32

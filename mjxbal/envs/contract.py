@@ -65,12 +65,14 @@ class Discrete:
     shape: tuple[int, ...] = ()
 
     def check(self, env: str, action: Any) -> jax.Array:
-        """`action` as int32; TypeError at trace time when it is not one integer."""
+        """`action` as int32; TypeError at trace time when it is not one integer. A value
+        outside 0..n-1, which tracing cannot see, is clipped into it (as a table lookup
+        would), so every env reads it the same way."""
         a = jnp.asarray(action)
         if a.shape != () or not jnp.issubdtype(a.dtype, jnp.integer):
             raise TypeError(f"{env}: a discrete action is one integer in 0..{self.n - 1} "
                             f"(shape (), an integer dtype), got shape {a.shape} {a.dtype}")
-        return a.astype(jnp.int32)
+        return jnp.clip(a.astype(jnp.int32), 0, self.n - 1)
 
     def sample(self, key: jax.Array) -> jax.Array:
         return jax.random.randint(key, (), 0, self.n, jnp.int32)
