@@ -148,6 +148,7 @@ def test_mjx_matches_native_mujoco_on_the_gait_closed_loop():
     np.testing.assert_allclose(d.qpos[:3], np.asarray(second.qpos[:3]), atol=2e-3)
 
 
+@pytest.mark.slow  # a program of its own: a minute cold
 def test_welded_feet_stay_put_while_the_hips_turn_the_body():
     from mjxbal.envs.darwin.env import DarwinTask
     from mjxbal.robots.darwin import learning

@@ -152,6 +152,7 @@ def kill_when(out, marker, *args):
         proc.wait(timeout=60)
 
 
+@pytest.mark.slow  # three more sweeps (the runner's resume is test_runner's, in the default run)
 @pytest.mark.timeout(600)
 def test_killed_sweep_resumes_to_the_same_table(tmp_path, tiny_full):
     """Kill a sweep after its second training segment, resume it, and get the table of
