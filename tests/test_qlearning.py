@@ -30,10 +30,11 @@ def value_iteration(gamma, iters=500):
     return q
 
 
-@pytest.mark.parametrize("batch", [1, 16])
-def test_q_learning_reaches_value_iteration_q_star(batch):
+@pytest.mark.parametrize("batch,sequential", [(1, False), (16, False), (16, True)])
+def test_q_learning_reaches_value_iteration_q_star(batch, sequential):
     """Off-policy (uniformly random behaviour, epsilon = 1) from uniformly random start
-    states: Q-learning must converge to Q* of value iteration."""
+    states: Q-learning must converge to Q* of value iteration, whichever rule a batch's
+    transitions in one cell follow."""
     cfg = QLearningConfig(alpha=0.1, gamma=0.9, epsilon=1.0)
 
     @jax.jit
@@ -44,7 +45,7 @@ def test_q_learning_reaches_value_iteration_q_star(batch):
             keys = jax.random.split(k_a, batch)
             a = jax.vmap(qlearning.act, in_axes=(None, 0, 0, None))(q, s, keys, cfg.epsilon)
             s2, r, term = jax.vmap(chain_step)(s, a)
-            return qlearning.update(q, s, a, r, s2, term, cfg), None
+            return qlearning.update(q, s, a, r, s2, term, cfg, sequential=sequential), None
 
         q, _ = jax.lax.scan(body, qlearning.init(N_S, N_A), jax.random.split(key, 20000 // batch))
         return q
@@ -99,3 +100,25 @@ def test_discretiser_cells_and_index():
     np.testing.assert_array_equal(np.asarray(d(obs)), [0, 4, 8, 8])
     with pytest.raises(ValueError):
         Discretiser.make([0.0], [0.0], bins=3)
+
+
+def test_sequential_step_is_n_updates_in_a_row_toward_one_target():
+    """n transitions of one cell with the same (terminal) target: the sequential rule
+    moves the cell exactly as n single alpha-updates one after another; the averaging
+    rule as one."""
+    cfg = QLearningConfig(alpha=0.1, gamma=0.9)
+    n, target = 7, 2.0
+    s, a = jnp.zeros(n, jnp.int32), jnp.ones(n, jnp.int32)
+    r, term = jnp.full(n, target), jnp.ones(n)
+    q0 = qlearning.init(3, 2, -4.0)
+    one_by_one = q0
+    for i in range(n):
+        one_by_one = qlearning.update(one_by_one, s[i], a[i], r[i], s[i], term[i], cfg)
+    delta = qlearning.td_error(q0, s, a, r, s, term, cfg.gamma)
+    seq = qlearning.averaged_add(q0, s, a, delta, jnp.ones(n), cfg.alpha, sequential=True)
+    avg = qlearning.averaged_add(q0, s, a, delta, jnp.ones(n), cfg.alpha)
+    np.testing.assert_allclose(np.asarray(seq), np.asarray(one_by_one), rtol=1e-6)
+    assert float(avg[0, 1]) == pytest.approx(-4.0 + 0.1 * (target + 4.0))
+    untouched = np.asarray(q0).copy()
+    untouched[0, 1] = float(seq[0, 1])
+    np.testing.assert_array_equal(np.asarray(seq), untouched)

@@ -109,12 +109,14 @@ def _value(q: jax.Array, disc: Discretiser, mirror: Mirror, obs: jax.Array,
 def update(q: jax.Array, visits: jax.Array, disc: Discretiser, mirror: Mirror,
            obs: jax.Array, action: jax.Array, reward: jax.Array, next_obs: jax.Array,
            terminal: jax.Array, config: QLearningConfig, mask: jax.Array | None = None,
-           offset: jax.Array | int = 0) -> tuple[jax.Array, jax.Array]:
+           offset: jax.Array | int = 0, sequential: jax.Array | bool = False
+           ) -> tuple[jax.Array, jax.Array]:
     """One Q-learning update of a batch of transitions (obs (B, n), the rest (B,)) in
     the canonical rows, transitions sharing a cell averaged (as `qlearning.update`);
     then every updated row that is its own mirror made symmetric. Returns the table
     and the visit counts. `offset` (B,) shifts each transition's rows: several
-    learners' tables stacked in one (learner k's rows start at k * num_states)."""
+    learners' tables stacked in one (learner k's rows start at k * num_states);
+    `sequential` (B,) picks each transition's step rule (`qlearning.averaged_add`)."""
     row, flipped, own = canonical(disc, mirror, obs)
     row = row + offset
     a = jnp.where(flipped, mirror.actions[action], action)
@@ -122,7 +124,7 @@ def update(q: jax.Array, visits: jax.Array, disc: Discretiser, mirror: Mirror,
     target = reward + config.gamma * (1.0 - terminal) * value
     delta = target - q[row, a]
     weight = jnp.ones_like(delta) if mask is None else mask.astype(delta.dtype)
-    q = averaged_add(q, row, a, delta, weight, config.alpha)
+    q = averaged_add(q, row, a, delta, weight, config.alpha, sequential)
     # a state that is its own mirror: the visit counts the mirror action too, and the
     # row is averaged with its mirror (x + y == y + x in floats: exactly symmetric)
     a_m = mirror.actions[a]

@@ -80,23 +80,32 @@ def cell_counts(cell: jax.Array, weight: jax.Array) -> jax.Array:
 
 def update(q: jax.Array, state: jax.Array, action: jax.Array, reward: jax.Array,
            next_state: jax.Array, terminal: jax.Array, config: QLearningConfig,
-           mask: jax.Array | None = None) -> jax.Array:
+           mask: jax.Array | None = None, sequential: jax.Array | bool = False
+           ) -> jax.Array:
     """One Q-learning update for a batch of transitions (all arguments (B,)).
 
     With B = 1 this is exactly Q(s,a) += alpha [R + gamma max Q(s',a') - Q(s,a)].
-    Transitions that share a (s, a) cell in the same batch are averaged, so the step
-    size per cell stays alpha whatever the batch size. `mask` (B,) drops transitions.
+    Transitions that share a (s, a) cell in the same batch are averaged, the cell
+    stepping by alpha whatever the batch size, or with `sequential` by as many alpha
+    steps as there were transitions (`averaged_add`). `mask` (B,) drops transitions.
     """
     state, action = jnp.atleast_1d(state), jnp.atleast_1d(action)
     delta = td_error(q, state, action, jnp.atleast_1d(reward), jnp.atleast_1d(next_state),
                      jnp.atleast_1d(terminal), config.gamma)
     weight = jnp.ones_like(delta) if mask is None else jnp.atleast_1d(mask).astype(delta.dtype)
-    return averaged_add(q, state, action, delta, weight, config.alpha)
+    return averaged_add(q, state, action, delta, weight, config.alpha, sequential)
 
 
 def averaged_add(q: jax.Array, state: jax.Array, action: jax.Array, delta: jax.Array,
-                 weight: jax.Array, alpha: jax.Array) -> jax.Array:
-    """q[s, a] += alpha * delta for a batch, transitions that share a (s, a) cell
-    averaged (weighted by `weight`), so the step per cell stays alpha."""
+                 weight: jax.Array, alpha: jax.Array, sequential: jax.Array | bool = False
+                 ) -> jax.Array:
+    """q[s, a] += step * delta for a batch, transitions that share a (s, a) cell
+    averaged (weighted by `weight`). The cell's step is alpha (`sequential` False: n
+    transitions in one cell count as one update), or 1 - (1 - alpha)^n (`sequential`
+    True, per transition: n alpha-updates toward their mean target, as n transitions
+    taken one after another would give were their targets equal), so a cell's evidence
+    moves it as fast however many envs share one table. Order-free either way."""
     count = cell_counts(state * q.shape[-1] + action, weight)
-    return q.at[state, action].add(alpha * delta * weight / jnp.maximum(count, 1.0))
+    n = jnp.maximum(count, 1.0)
+    step = jnp.where(sequential, 1.0 - (1.0 - alpha) ** n, alpha)
+    return q.at[state, action].add(step * delta * weight / n)
