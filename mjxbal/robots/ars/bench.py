@@ -23,8 +23,8 @@ def training_loop(batch: int, n_control: int, chunk: int, devices: int
     def train(key):
         k_init, k_loop = jax.random.split(key)
         carry = mql.group_init(env, disc, k_init, task_fn, 1, batch, env.config.reward_fail)
-        carry = mql.group_segment(env, disc, sym, QLearningConfig(), carry, k_loop, task_fn,
-                                  n_control, chunk_size=chunk, devices=devices)
+        carry = mql.group_segment(env, disc, sym, QLearningConfig(), carry, k_loop, n_control,
+                                  chunk_size=chunk, devices=devices)
         return carry.q, carry.stats
 
     return train, env
