@@ -67,11 +67,12 @@ def test_one_and_two_devices_give_the_same_numbers():
 # size, and the tables, the training counts and the learned outcomes must be equal, not
 # close. Darwin runs on one device both times: a program split over two devices rounds
 # differently, and one of its hip learners in six parts from the other after ~150
-# control steps (see `batching`).
+# control steps (see `batching`). ars draws its training pushes from the staircase, whose
+# levels follow every env's episodes wherever their physics ran.
 RUNS = {
     "ars": (["mjxbal.sweep", "--robot", "ars", "--directions", "4", "--resolution", "8",
              "--max-impulse", "32", "--episodes", "3", "--envs", "8", "--seeds", "2",
-             "--seed", "5"], "--chunk", ("8", "3"), ("1", "2")),
+             "--seed", "5", "--pushes", "staircase"], "--chunk", ("8", "3"), ("1", "2")),
     "nao": (["mjxbal.sweep", "--robot", "nao", "--directions", "2", "--resolution", "0.1",
              "--max-impulse", "0.2", "--seeds", "3", "--episodes", "3"], "--chunk", ("8", "2"),
             ("1", "2")),

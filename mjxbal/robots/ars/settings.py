@@ -5,9 +5,21 @@ from __future__ import annotations
 import dataclasses
 
 from mjxbal.envs.ars.layout import FEATURE_NAMES, NUM_ACTIONS
-from mjxbal.settings import EPISODES_MAX, RUNS_MAX, GridSettings, flag, impulse_count, memory_problem
+from mjxbal.settings import (
+    EPISODES_MAX,
+    RUNS_MAX,
+    SEED_MAX,
+    GridSettings,
+    device_problem,
+    devices_flag,
+    flag,
+    impulse_count,
+    memory_problem,
+)
 
 POLICIES = ("shared", "per-push")
+PUSHES = ("uniform", "staircase")
+UPDATES = ("average", "sequential")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -34,6 +46,19 @@ class ArsSweepSettings(GridSettings):
                         "action was tried less (0: plain greedy)", minimum=0,
                         maximum=1e6)
 
+    pushes: str = flag("uniform", "training pushes (shared): uniform on [0, --max-impulse] in "
+                       "every direction, or staircase: around the impulse each learner is "
+                       "failing at, per direction sector, which it finds from its own "
+                       "episodes", choices=PUSHES)
+    update: str = flag("sequential", "transitions sharing a table cell in one batch: average "
+                       "(one alpha step) or sequential (1 - (1 - alpha)^n, as n updates "
+                       "in a row)", choices=UPDATES)
+    control_dt: float = flag(0.02, "the learner's control period, s (the paper gives none)",
+                             positive=True, maximum=0.5)
+    ranges: float = flag(1.0, "the state grid's half-widths as a multiple of the env's "
+                         "state scale (CoM 6 cm, 0.3 m/s, lean 0.15 rad, 0.6 rad/s)",
+                         positive=True, maximum=100.0)
+
     def resolved(self) -> "ArsSweepSettings":
         if self.bins:
             return self
@@ -54,3 +79,39 @@ class ArsSweepSettings(GridSettings):
             out.append(memory_problem(self.table_bytes(), f"--bins {s.bins} with --policy "
                                       f"{s.policy} (Q-tables)"))
         return [p for p in out if p]
+
+
+PARTS = ("shared", "per-push", "authority")
+
+
+@dataclasses.dataclass(frozen=True)
+class ArsStudySettings:
+    """The shared learner under each reading of the paper's open choices, and the
+    paper's own per-push protocol (experiments/ars/README.md)."""
+
+    seeds: int = flag(4, "learners per reading of the shared protocol", positive=True,
+                      maximum=RUNS_MAX)
+    per_push_seeds: int = flag(8, "learners per push cell (per-push protocol)",
+                               positive=True, maximum=RUNS_MAX)
+    per_push_episodes: int = flag(100, "training episodes per push cell", positive=True,
+                                  maximum=EPISODES_MAX)
+    per_push_every: int = flag(10, "episodes between two points of a learning curve",
+                               positive=True, maximum=EPISODES_MAX)
+    per_push_above: int = flag(3, "impulses above each direction's baseline threshold "
+                               "(1 N·s apart) that learn a table", positive=True, maximum=20)
+    parts: tuple[str, ...] = flag(PARTS, "what to run", choices=PARTS)
+    seed: int = flag(1, "random seed; 1 by default: the readings are chosen on other "
+                          "seeds than the default sweep's 0, which reports the choice", minimum=0,
+                     maximum=SEED_MAX)
+    devices: int = devices_flag()
+    chunk: int = 256
+
+    def extra_problems(self) -> list[str]:
+        out = [device_problem(self.devices)]
+        if self.per_push_episodes % self.per_push_every:
+            out.append(f"--per-push-episodes ({self.per_push_episodes}) must be a multiple "
+                       f"of --per-push-every ({self.per_push_every})")
+        return [p for p in out if p]
+
+    def resolved(self) -> "ArsStudySettings":
+        return self

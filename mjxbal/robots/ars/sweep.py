@@ -29,6 +29,7 @@ from mjxbal.envs.ars.env import SOLE_GEOMS
 from mjxbal.envs.capture import lip_bound
 from mjxbal.envs.contract import Env
 from mjxbal.envs.push import PushTask
+from mjxbal.envs.push_curriculum import PushSampler
 from mjxbal.loops import mirror_qlearning as mql
 from mjxbal.loops import qlearning as ql
 from mjxbal.loops.rollout import constant, rollout
@@ -53,15 +54,23 @@ def random_push(max_impulse: float) -> Callable[[jax.Array], PushTask]:
     return sample
 
 
-def discretiser(env: Env, bins: int) -> Discretiser:
-    """A grid of `bins` cells per feature over the env's state scale."""
-    scale = np.asarray(env.config.state_scale, np.float32)
+def discretiser(env: Env, bins: int, ranges: float = 1.0) -> Discretiser:
+    """A grid of `bins` cells per feature over `ranges` times the env's state scale."""
+    scale = ranges * np.asarray(env.config.state_scale, np.float32)
     return Discretiser.make(-scale, scale, bins)
 
 
 def mirror(env: Env, disc: Discretiser) -> Mirror:
     """The robot's left-right symmetry on the discretised state and the arm actions."""
     return Mirror.make(disc, LATERAL, tuple(int(a) for a in np.asarray(env.mirror_action)))
+
+
+def _levels(carry: Any) -> str:
+    """The staircase's levels, folded direction 0 -> 180 deg (learners' median)."""
+    if not bool(np.asarray(carry.sampler.staircase).any()):
+        return ""
+    levels = np.median(np.asarray(carry.sampler.level), axis=0)
+    return "levels " + " ".join(f"{x:.0f}" for x in levels)
 
 
 class ArsSweep:
@@ -72,12 +81,17 @@ class ArsSweep:
     labels = LABELS
     note = "(N·s; paper: ratio 1.01-1.14)"
 
-    def __init__(self, settings: ArsSweepSettings):
+    def __init__(self, settings: ArsSweepSettings,
+                 variants: tuple[tuple[str, str], ...] | None = None):
+        """`variants`: (pushes, update) rules, each given `--seeds` learners, all
+        trained in one program (default: the settings' own pair)."""
         self.s = s = settings.resolved()
-        self.env = envs.make("ars")
+        self.variants = variants or ((s.pushes, s.update),)
+        self.learners = len(self.variants) * s.seeds
+        self.env = envs.make("ars", control_dt=s.control_dt)
         self.mj_model = self.env.mj_model   # what a clip draws
         self.metric_names = self.env.metric_names
-        self.disc = discretiser(self.env, s.bins)
+        self.disc = discretiser(self.env, s.bins, s.ranges)
         self.qcfg = QLearningConfig()
         # Pessimistic start: an untried arm action is taken to be as bad as an immediate
         # fall, so the learned policy leaves "arms held" only where trying did better.
@@ -87,7 +101,7 @@ class ArsSweep:
         # a cell runs the baseline and every learner's table (per-push: one pair)
         self.authority = s.authority == "on"
         self.controllers = CONTROLLERS + (("open_loop",) if self.authority else ())
-        self.rollouts = (2 if self.per_push else 1 + s.seeds) + (
+        self.rollouts = (2 if self.per_push else 1 + self.learners) + (
             self.env.num_actions - 1 if self.authority else 0)
         self.chunk = max(1, s.chunk // self.rollouts) if not self.per_push else s.chunk
         self.block_cells = self.chunk * (1 if self.per_push else 4)
@@ -102,20 +116,24 @@ class ArsSweep:
         s, env = self.s, self.env
         if self.per_push:
             return jax.random.split(key, s.cells), {}
-        task_fn = random_push(s.max_impulse)
+        rule = lambda i, value: jnp.repeat(jnp.asarray(  # noqa: E731
+            [v[i] == value for v in self.variants]), s.seeds)
+        sampler = PushSampler.make(rule(0, "staircase"), s.max_impulse)
         k_init, k_loop = jax.random.split(key)
-        carry = jax.jit(partial(mql.group_init, env, self.disc, task_fn=task_fn,
-                                learners=s.seeds, envs_each=s.envs, q_init=self.q_init))(k_init)
+        carry = jax.jit(partial(mql.group_init, env, self.disc, sampler=sampler,
+                                learners=self.learners, envs_each=s.envs, q_init=self.q_init,
+                                sequential=rule(1, "sequential")))(k_init)
 
         def segment(carry, i):
             return mql.group_segment(env, self.disc, self.mirror, self.qcfg, carry,
-                                     jax.random.fold_in(k_loop, i), task_fn, env.max_steps,
+                                     jax.random.fold_in(k_loop, i), env.max_steps,
                                      chunk_size=s.chunk, devices=s.devices)
 
-        runner.log(f"shared Q-learning: {s.seeds} learners x {s.envs} envs, {s.episodes} "
-                   f"segments of {env.max_steps} steps")
+        rules = ", ".join(f"{p} pushes + {u} updates" for p, u in self.variants)
+        runner.log(f"shared Q-learning: {self.learners} learners x {s.envs} envs, "
+                   f"{s.episodes} segments of {env.max_steps} steps; {rules}")
         carry = runner.sequence("train", "train segment", segment, carry, s.episodes,
-                                s.seeds * s.envs * env.max_steps)
+                                self.learners * s.envs * env.max_steps, note=_levels)
         stats = {"train_episodes": int(carry.stats.episodes),
                  "train_failures": int(carry.stats.failures)}
         runner.log(f"trained: {stats['train_episodes']} episodes, "
@@ -156,7 +174,7 @@ class ArsSweep:
                 + (self._episode_steps() if self.per_push else 0))
 
     def _train_env_steps(self) -> int:
-        cells = self.s.cells if self.per_push else self.s.envs * self.s.seeds
+        cells = self.s.cells if self.per_push else self.s.envs * self.learners
         return cells * self._episode_steps()
 
     def steps(self, result: SweepResult) -> tuple[int, int]:
