@@ -115,13 +115,16 @@ def _learn(disc: Discretiser, mirror: Mirror, config: QLearningConfig, learner: 
 
 def group_segment(env: Env, disc: Discretiser, mirror: Mirror, config: QLearningConfig,
                   carry: GroupCarry, key: jax.Array, num_steps: int,
-                  chunk_size: int = DEFAULT_CHUNK, devices: int = 0) -> GroupCarry:
+                  chunk_size: int = DEFAULT_CHUNK, devices: int = 0,
+                  epsilon: jax.Array | None = None) -> GroupCarry:
     """`num_steps` control steps of every learner's envs; an ended episode restarts at
     once (`auto_reset`) with a new task from the carry's sampler, which is first told
-    how it ended. The physics is spread over `devices`; the table update sees every
-    env's transition, in env order, on every device."""
+    how it ended. `epsilon` (learners,) gives each learner its own exploration rate
+    (default: `config.epsilon` for all). The physics is spread over `devices`; the
+    table update sees every env's transition, in env order, on every device."""
     n = carry.ret.shape[0]
     learner = learner_of(carry)
+    eps = jnp.broadcast_to(config.epsilon if epsilon is None else epsilon[learner], (n,))
     step_all = sharded_vmap(env.step, chunk_size, devices)
     learn = on_every_device(_learn(disc, mirror, config, learner), devices)
 
@@ -130,8 +133,8 @@ def group_segment(env: Env, disc: Discretiser, mirror: Mirror, config: QLearning
         row, flipped, own = mirror_q.canonical(disc, mirror, c.state.obs)
         values = c.q[learner, row]
         best = mirror_q.choose(values, jnp.zeros_like(values), flipped, own, mirror)
-        a = jax.vmap(qlearning.explore, in_axes=(0, None, 0, None))(
-            best, env.num_actions, jax.random.split(k_act, n), config.epsilon)
+        a = jax.vmap(qlearning.explore, in_axes=(0, None, 0, 0))(
+            best, env.num_actions, jax.random.split(k_act, n), eps)
         nxt = step_all(c.state, a, c.task)
         ended = nxt.done > 0
         q, visits, stats, ret = learn(c.q, c.visits, c.sequential, c.stats, c.ret,

@@ -53,6 +53,8 @@ class ArsSweepSettings(GridSettings):
     update: str = flag("sequential", "transitions sharing a table cell in one batch: average "
                        "(one alpha step) or sequential (1 - (1 - alpha)^n, as n updates "
                        "in a row)", choices=UPDATES)
+    epsilon: float = flag(0.1, "exploration rate of the learners' behaviour policy "
+                          "(shared; the paper gives none)", minimum=0, maximum=1.0)
     control_dt: float = flag(0.02, "the learner's control period, s (the paper gives none)",
                              positive=True, maximum=0.5)
     ranges: float = flag(1.0, "the state grid's half-widths as a multiple of the env's "

@@ -30,7 +30,7 @@ from mjxbal.runner import sweep as sweep_runner
 from mjxbal.runner.pieces import Runner
 from mjxbal.runner.readings import Reading
 
-TRACED = frozenset({"pushes", "update"})   # learners of one program
+TRACED = frozenset({"pushes", "update", "epsilon"})   # learners of one program
 BEST = {"pushes": "staircase", "update": "sequential"}
 READINGS = (
     Reading("uniform + average", {"pushes": "uniform", "update": "average"},
@@ -41,6 +41,11 @@ READINGS = (
     Reading("uniform + sequential", {"pushes": "uniform", "update": "sequential"},
             "n transitions in a cell move it as n alpha steps would"),
     Reading("staircase + sequential", dict(BEST), "both"),
+    Reading("uniform + sequential, epsilon 0.03", {"pushes": "uniform", "update": "sequential",
+                                                   "epsilon": 0.03},
+            "less exploration (the paper gives no epsilon; 0.1 elsewhere)"),
+    Reading("uniform + sequential, epsilon 0.3", {"pushes": "uniform", "update": "sequential",
+                                                  "epsilon": 0.3}, "more exploration"),
     Reading("64 envs x 16 episodes", BEST | {"envs": 64, "episodes": 16},
             "the same physics budget in 4x more sequential episodes"),
     Reading("8 episodes", BEST | {"episodes": 8},
@@ -79,9 +84,10 @@ def _mirror_mismatches(seeds: np.ndarray, dirs: np.ndarray) -> int:
 
 def _run_group(settings: ArsSweepSettings, group: list[Reading], runner: Runner
                ) -> list[dict[str, Any]]:
-    """One program for the group's readings (their pushes and update rules)."""
-    rules = tuple((readings.settings_for(settings, r).pushes,
-                   readings.settings_for(settings, r).update) for r in group)
+    """One program for the group's readings (their pushes, update rules and
+    exploration rates)."""
+    chosen = [readings.settings_for(settings, r) for r in group]
+    rules = tuple((c.pushes, c.update, c.epsilon) for c in chosen)
     spec = ArsSweep(settings, variants=rules)
     result = sweep_runner.run(spec, settings, runner)
     base = grid.largest_survived(result.survived("baseline"), result.impulses)

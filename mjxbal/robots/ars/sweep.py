@@ -82,11 +82,11 @@ class ArsSweep:
     note = "(N·s; paper: ratio 1.01-1.14)"
 
     def __init__(self, settings: ArsSweepSettings,
-                 variants: tuple[tuple[str, str], ...] | None = None):
-        """`variants`: (pushes, update) rules, each given `--seeds` learners, all
-        trained in one program (default: the settings' own pair)."""
+                 variants: tuple[tuple[str, str, float], ...] | None = None):
+        """`variants`: (pushes, update, epsilon) rules, each given `--seeds` learners,
+        all trained in one program (default: the settings' own)."""
         self.s = s = settings.resolved()
-        self.variants = variants or ((s.pushes, s.update),)
+        self.variants = variants or ((s.pushes, s.update, s.epsilon),)
         self.learners = len(self.variants) * s.seeds
         self.env = envs.make("ars", control_dt=s.control_dt)
         self.mj_model = self.env.mj_model   # what a clip draws
@@ -124,12 +124,14 @@ class ArsSweep:
                                 learners=self.learners, envs_each=s.envs, q_init=self.q_init,
                                 sequential=rule(1, "sequential")))(k_init)
 
+        epsilon = jnp.repeat(jnp.asarray([v[2] for v in self.variants], jnp.float32), s.seeds)
+
         def segment(carry, i):
             return mql.group_segment(env, self.disc, self.mirror, self.qcfg, carry,
                                      jax.random.fold_in(k_loop, i), env.max_steps,
-                                     chunk_size=s.chunk, devices=s.devices)
+                                     chunk_size=s.chunk, devices=s.devices, epsilon=epsilon)
 
-        rules = ", ".join(f"{p} pushes + {u} updates" for p, u in self.variants)
+        rules = ", ".join(f"{p} pushes + {u} updates, epsilon {e:g}" for p, u, e in self.variants)
         runner.log(f"shared Q-learning: {self.learners} learners x {s.envs} envs, "
                    f"{s.episodes} segments of {env.max_steps} steps; {rules}")
         carry = runner.sequence("train", "train segment", segment, carry, s.episodes,
