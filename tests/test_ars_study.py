@@ -23,6 +23,11 @@ def test_a_per_push_threshold_counts_the_cells_survived_before_the_first_lost():
     assert out["median"] == [21.5, 9.5]
     assert out["ratio"] == [pytest.approx(21.5 / 20), pytest.approx(0.95)]
     assert out["censored"] == 1 and out["baseline_cell_lost"] == 1
+    assert out["mean_ratio_circle"] == round((21.5 / 20 + 2 * 0.95) / 3, 4)
+
+
+def test_a_folded_mean_counts_each_side_direction_twice():
+    assert report.circle_mean([0, 90, 180], [1.0, 2.0, 4.0]) == pytest.approx(9.0 / 4)
 
 
 def test_a_readings_figures_and_its_mirror_check():

@@ -96,6 +96,6 @@ def test_top_of_envs_is_robot_free():
     from mjxbal import registry
 
     top = {p.stem for p in (PACKAGE / "envs").glob("*.py")}
-    assert top == {"__init__", "contract", "base", "push", "capture"}
+    assert top == {"__init__", "contract", "base", "push", "push_curriculum", "capture"}
     for robot in registry.ROBOTS:
         assert (PACKAGE / "envs" / robot / "__init__.py").is_file()

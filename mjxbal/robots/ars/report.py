@@ -27,6 +27,14 @@ CLAIMS = (
 )
 
 
+def circle_mean(folded_deg: Any, values: Any) -> float:
+    """The mean over the whole circle of figures given on directions folded onto
+    0-180 deg: every direction but 0 and 180 deg stands for itself and its mirror."""
+    d, v = np.asarray(folded_deg, float), np.asarray(values, float)
+    weight = np.where(np.isclose(d, 0.0) | np.isclose(d, 180.0), 1.0, 2.0)
+    return round(float((weight * v).sum() / weight.sum()), 4)
+
+
 def per_push_figures(pp: dict[str, Any]) -> dict[str, Any]:
     """Per folded direction and seed, the per-push threshold after the last episode:
     the baseline's plus the impulses above it survived before the first that was not
@@ -40,6 +48,7 @@ def per_push_figures(pp: dict[str, Any]) -> dict[str, Any]:
     return {"directions_deg": pp["directions_deg"], "baseline": base.tolist(),
             "per_seed": thr.tolist(), "median": median.tolist(),
             "ratio": (median / base).round(4).tolist(),
+            "mean_ratio_circle": circle_mean(pp["directions_deg"], median / base),
             "censored": int((first_fail == ok.shape[1]).sum()),
             "baseline_cell_lost": int((~ok[:, 0]).sum()),
             "episodes_mean": float(np.asarray(pp["episodes"])[..., -1].mean()),
@@ -81,7 +90,9 @@ def write(result: ArsStudy, out_dir: str, timings: dict[str, Any]) -> dict[str, 
         payload["per_push"] = per_push_figures(result.per_push)
         payload["per_push_curves"] = learning_curves(result.per_push, out_dir)
     if result.authority is not None:
-        payload["authority"] = result.authority
+        au = result.authority
+        payload["authority"] = au | {"mean_ratio_circle": [
+            circle_mean(au["directions_deg"], r) for r in au["ratio"]]}
     write_json(os.path.join(out_dir, "study.json"), payload)
     return payload
 

@@ -95,9 +95,9 @@ class ArsStudySettings:
                       maximum=RUNS_MAX)
     per_push_seeds: int = flag(8, "learners per push cell (per-push protocol)",
                                positive=True, maximum=RUNS_MAX)
-    per_push_episodes: int = flag(100, "training episodes per push cell", positive=True,
+    per_push_episodes: int = flag(300, "training episodes per push cell", positive=True,
                                   maximum=EPISODES_MAX)
-    per_push_every: int = flag(10, "episodes between two points of a learning curve",
+    per_push_every: int = flag(30, "episodes between two points of a learning curve",
                                positive=True, maximum=EPISODES_MAX)
     per_push_above: int = flag(3, "impulses above each direction's baseline threshold "
                                "(1 N·s apart) that learn a table", positive=True, maximum=20)
