@@ -37,7 +37,8 @@ def test_a_readings_figures_and_its_mirror_check():
     r = study.summary(base, seeds, dirs)
     assert r["median_ratio"][:4] == [1.1, 1.1, 1.0, 1.1]
     assert r["min_median_ratio"] == pytest.approx(0.975)
-    assert r["cells_below"] == 1
+    assert r["cells_below"] == 1 and r["cells_above"] == 4
+    assert r["learners_acting"] == 2
     assert r["mirror_mismatches"] == 2 + 1     # 90 vs 270 in both learners; 30 vs 330 in one
     assert r["cardinal_gain"] == pytest.approx(np.mean([1.1, 1.1, 1.0, 1.1]) - np.mean([0.975, 1.0]))
 

@@ -53,7 +53,7 @@ class ArsSweepSettings(GridSettings):
     update: str = flag("sequential", "transitions sharing a table cell in one batch: average "
                        "(one alpha step) or sequential (1 - (1 - alpha)^n, as n updates "
                        "in a row)", choices=UPDATES)
-    epsilon: float = flag(0.1, "exploration rate of the learners' behaviour policy "
+    epsilon: float = flag(0.03, "exploration rate of the learners' behaviour policy "
                           "(shared; the paper gives none)", minimum=0, maximum=1.0)
     control_dt: float = flag(0.02, "the learner's control period, s (the paper gives none)",
                              positive=True, maximum=0.5)
@@ -91,7 +91,7 @@ class ArsStudySettings:
     """The shared learner under each reading of the paper's open choices, and the
     paper's own per-push protocol (experiments/ars/README.md)."""
 
-    seeds: int = flag(4, "learners per reading of the shared protocol", positive=True,
+    seeds: int = flag(8, "learners per reading of the shared protocol", positive=True,
                       maximum=RUNS_MAX)
     per_push_seeds: int = flag(8, "learners per push cell (per-push protocol)",
                                positive=True, maximum=RUNS_MAX)

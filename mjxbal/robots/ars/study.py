@@ -70,6 +70,8 @@ def summary(base: np.ndarray, seeds: np.ndarray, dirs: np.ndarray) -> dict[str, 
             "mean_ratio": round(float(median.mean()), 4),
             "max_median_ratio": round(float(median.max()), 4),
             "cells_below": int((seeds < base[:, None]).sum()),
+            "cells_above": int((seeds > base[:, None]).sum()),
+            "learners_acting": int((seeds != base[:, None]).any(0).sum()),
             "cardinal_gain": round(float(median[cardinal].mean() - median[~cardinal].mean()), 4),
             "mirror_mismatches": _mirror_mismatches(seeds, dirs)}
 
@@ -120,8 +122,11 @@ class ArsStudy:
 
 
 def run(settings: ArsStudySettings, runner: Runner) -> ArsStudy:
+    # the readings change the last landing's learner (uniform pushes, averaged updates,
+    # epsilon 0.1), whatever the sweep's defaults are now
     sweep_settings = ArsSweepSettings(seed=settings.seed, seeds=settings.seeds,
-                                      devices=settings.devices)
+                                      devices=settings.devices, pushes="uniform",
+                                      update="average", epsilon=0.1)
     shared, chosen = {}, None
     if "shared" in settings.parts:
         shared = readings.run(READINGS, sweep_settings, runner, _run_group, TRACED)
