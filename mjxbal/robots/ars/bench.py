@@ -6,11 +6,13 @@ from __future__ import annotations
 from typing import Any, Callable
 
 import jax
+import jax.numpy as jnp
 
 from mjxbal import envs
 from mjxbal.agents import QLearningConfig
+from mjxbal.envs.push_curriculum import PushSampler
 from mjxbal.loops import mirror_qlearning as mql
-from mjxbal.robots.ars.sweep import discretiser, mirror, random_push
+from mjxbal.robots.ars.sweep import discretiser, mirror
 
 
 def training_loop(batch: int, n_control: int, chunk: int, devices: int
@@ -18,11 +20,11 @@ def training_loop(batch: int, n_control: int, chunk: int, devices: int
     """`batch` envs learning one table for `n_control` control steps; and the env."""
     env = envs.make("ars")
     disc = discretiser(env, 5)
-    sym, task_fn = mirror(env, disc), random_push(40.0)
+    sym, pushes = mirror(env, disc), PushSampler.make(jnp.zeros(1, bool), 40.0)
 
     def train(key):
         k_init, k_loop = jax.random.split(key)
-        carry = mql.group_init(env, disc, k_init, task_fn, 1, batch, env.config.reward_fail)
+        carry = mql.group_init(env, disc, k_init, pushes, 1, batch, env.config.reward_fail)
         carry = mql.group_segment(env, disc, sym, QLearningConfig(), carry, k_loop, n_control,
                                   chunk_size=chunk, devices=devices)
         return carry.q, carry.stats

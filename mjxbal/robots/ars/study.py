@@ -24,7 +24,7 @@ from mjxbal.envs.push import PushTask
 from mjxbal.loops.rollout import constant, rollout
 from mjxbal.robots.ars import authority, per_push
 from mjxbal.robots.ars.settings import ArsStudySettings, ArsSweepSettings
-from mjxbal.robots.ars.sweep import ArsSweep, discretiser
+from mjxbal.robots.ars.sweep import ArsSweep, discretiser, mirror_pairs
 from mjxbal.runner import grid, readings
 from mjxbal.runner import sweep as sweep_runner
 from mjxbal.runner.pieces import Runner
@@ -73,15 +73,8 @@ def summary(base: np.ndarray, seeds: np.ndarray, dirs: np.ndarray) -> dict[str, 
             "cells_above": int((seeds > base[:, None]).sum()),
             "learners_acting": int((seeds != base[:, None]).any(0).sum()),
             "cardinal_gain": round(float(median[cardinal].mean() - median[~cardinal].mean()), 4),
-            "mirror_mismatches": _mirror_mismatches(seeds, dirs)}
-
-
-def _mirror_mismatches(seeds: np.ndarray, dirs: np.ndarray) -> int:
-    out = 0
-    for i, d in enumerate(dirs):
-        j = np.flatnonzero(np.isclose(dirs, (360.0 - d) % 360.0))
-        out += int((seeds[i] != seeds[j[0]]).sum()) if j.size and j[0] > i else 0
-    return out
+            "mirror_mismatches": int(sum((seeds[i] != seeds[j]).sum()
+                                         for i, j in mirror_pairs(dirs)))}
 
 
 def _run_group(settings: ArsSweepSettings, group: list[Reading], runner: Runner

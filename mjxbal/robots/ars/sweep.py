@@ -16,7 +16,7 @@ Two training protocols:
 from __future__ import annotations
 
 from functools import partial
-from typing import Any, Callable
+from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -44,16 +44,6 @@ LABELS = {"baseline": "lower body only (arms held)",
 LATERAL = (False, True) * 4   # the leftward features change sign in the mirror
 
 
-def random_push(max_impulse: float) -> Callable[[jax.Array], PushTask]:
-    """A sampler of training pushes: direction uniform on the circle, impulse uniform
-    on [0, max_impulse]."""
-    def sample(key: jax.Array) -> PushTask:
-        k_dir, k_imp = jax.random.split(key)
-        return PushTask.make(jax.random.uniform(k_dir, maxval=2 * jnp.pi),
-                             jax.random.uniform(k_imp, maxval=max_impulse))
-    return sample
-
-
 def discretiser(env: Env, bins: int, ranges: float = 1.0) -> Discretiser:
     """A grid of `bins` cells per feature over `ranges` times the env's state scale."""
     scale = ranges * np.asarray(env.config.state_scale, np.float32)
@@ -71,6 +61,18 @@ def _levels(carry: Any) -> str:
         return ""
     levels = np.median(np.asarray(carry.sampler.level), axis=0)
     return "levels " + " ".join(f"{x:.0f}" for x in levels)
+
+
+def mirror_pairs(directions_deg: Any) -> list[tuple[int, int]]:
+    """The (i, j), i < j, of the directions that are each other's mirror image
+    (theta and 360 - theta)."""
+    dirs = np.round(np.asarray(directions_deg, float), 6)
+    out = []
+    for i, d in enumerate(dirs):
+        j = np.flatnonzero(np.isclose(dirs, (360.0 - d) % 360.0))
+        if j.size and j[0] > i:
+            out.append((i, int(j[0])))
+    return out
 
 
 class ArsSweep:
@@ -236,10 +238,7 @@ class ArsSweep:
             episodes = int(np.asarray(result.outcomes["train_episodes"]).sum())
         base = grid.largest_survived(result.survived("baseline"), result.impulses)
         seeds = self.per_seed(result)
-        dirs = np.round(np.asarray(result.directions_deg), 6)
-        mirror_of = [int(np.flatnonzero(np.isclose(dirs, (360.0 - d) % 360.0))[0])
-                     if np.isclose(dirs, (360.0 - d) % 360.0).any() else -1 for d in dirs]
-        pairs = [(i, j) for i, j in enumerate(mirror_of) if j > i]
+        pairs = mirror_pairs(result.directions_deg)
         with np.errstate(divide="ignore", invalid="ignore"):
             ratios = np.where(base[:, None] > 0, seeds / base[:, None], np.nan)
         return {"train_episodes": episodes, "learners": int(seeds.shape[1]),
