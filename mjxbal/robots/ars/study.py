@@ -20,6 +20,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjxbal import envs
+from mjxbal.agents import QLearningConfig
 from mjxbal.envs.push import PushTask
 from mjxbal.loops.rollout import constant, rollout
 from mjxbal.robots.ars import authority, per_push
@@ -171,10 +172,10 @@ def _per_push(st: ArsStudySettings, s: ArsSweepSettings, env: Any, dirs: np.ndar
     points = st.per_push_episodes // st.per_push_every
     carry = jax.jit(lambda t, k: per_push.init(env, disc, t, k, points, env.config.reward_fail)
                     )(tasks, keys)
-    spec = ArsSweep(dataclasses.replace(s, policy="per-push"))
 
     def seg(c, i):
-        return per_push.segment(env, disc, spec.qcfg, c, tasks, keys, i, st.per_push_every,
+        return per_push.segment(env, disc, QLearningConfig(), c, tasks, keys, i,
+                                st.per_push_every,
                                 st.chunk, st.devices)
 
     runner.log(f"per-push: {d.size} tables ({dirs.size} directions x {offsets.size} "
