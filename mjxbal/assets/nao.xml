@@ -16,9 +16,10 @@
   +pi/2 = arm hanging down (the start), larger = arm further back; the arms are drawn
   hanging down (joint ref = pi/2) with NAO's start roll of 10 degrees outward.
 
-  Contact: only the two rounded soles touch the floor (thickest point 1.6 cm, under the
+  Contact: the two rounded soles touch the floor (thickest point 1.6 cm, under the
   standing centre of mass; each sole is a sphere for its sharply curved side plus a thin
-  convex mesh for its flatter side: see mjxbal/envs/nao/sole.py, which wrote the numbers).
+  convex mesh for its flatter side: see mjxbal/envs/nao/sole.py, which wrote the numbers),
+  and the head touches the stand's front and back poles.
   Integrator: explicit Euler.  With implicitfast, MJX and native MuJoCo disagree (5 mrad in
   one control period) whenever a servo saturates, as they treat the damping derivative of
   a force-clamped actuator differently; the servo's damping is small, so Euler is stable.
@@ -46,6 +47,23 @@
 
   <worldbody>
     <geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="2" condim="3" rgba="0.8 0.8 0.8 1"/>
+    <!-- The paper's stand (section 3.1, Fig. 2): a 50 cm square whose poles, about 70 cm
+         high, catch the robot when it tips.  The poles stand at the middle of the square's
+         sides, 25 cm from the robot: at the corners (25 cm to each side) they would not
+         catch a fall straight forward or backward, as nothing of the robot reaches 13 cm
+         to the side.  Only the head touches them (contype 4): it is the first part to
+         reach a pole tipping forward or backward; the side poles are drawn only (the
+         robot on two feet 10 cm apart does not tip sideways).  The surface is drawn, not collided
+         (the floor plane is its top). -->
+    <geom name="stand" type="box" pos="0 0 -0.01" size="0.25 0.25 0.0099" rgba="0.55 0.4 0.25 1"/>
+    <geom name="front_pole" type="capsule" fromto="0.25 0 0 0.25 0 0.7" size="0.012"
+          contype="0" conaffinity="4" condim="3" rgba="0.3 0.3 0.35 1"/>
+    <geom name="back_pole" type="capsule" fromto="-0.25 0 0 -0.25 0 0.7" size="0.012"
+          contype="0" conaffinity="4" condim="3" rgba="0.3 0.3 0.35 1"/>
+    <geom name="left_pole" type="capsule" fromto="0 0.25 0 0 0.25 0.7" size="0.012"
+          rgba="0.3 0.3 0.35 1"/>
+    <geom name="right_pole" type="capsule" fromto="0 -0.25 0 0 -0.25 0.7" size="0.012"
+          rgba="0.3 0.3 0.35 1"/>
     <light pos="0 0 2" dir="0 0 -1"/>
 
     <!-- torso origin 0.3489 m up: sole 0.016 + ankle 0.0452 + tibia 0.1029 + thigh 0.100 + hip 0.085 -->
@@ -54,7 +72,7 @@
       <site name="imu" pos="-0.008 0 0.075" size="0.01"/>
       <geom name="torso" type="box" pos="-0.004 0 0.043" size="0.045 0.07 0.08" mass="1.0496"/>
       <geom name="neck" type="sphere" pos="0 0 0.1265" size="0.02" mass="0.0644"/>
-      <geom name="head" type="sphere" pos="0 0 0.175" size="0.065" mass="0.6053"/>
+      <geom name="head" type="sphere" pos="0 0 0.175" size="0.065" mass="0.6053" contype="4" conaffinity="0" condim="3"/>
 
       <geom name="left_hip" type="sphere" pos="0 0.05 -0.085" size="0.03" mass="0.2103"/>
       <geom name="left_thigh" type="capsule" fromto="0 0.05 -0.085 0 0.05 -0.185" size="0.03" mass="0.3897"/>

@@ -58,14 +58,18 @@ def load_model(name: str) -> tuple[mujoco.MjModel, mjx.Model]:
 
 def substeps(model: mjx.Model, data: mjx.Data, n: int,
              before_step: Callable[[mjx.Data, jax.Array], mjx.Data],
-             first_physics_step: jax.Array) -> mjx.Data:
+             first_physics_step: jax.Array,
+             model_for: Callable[[mjx.Model, mjx.Data], mjx.Model] | None = None) -> mjx.Data:
     """Advance `n` physics steps with `lax.scan`; `before_step(data, k)` sets controls
     and applied forces before physics step number `k` (counted from episode start), so
-    that low-level feedback runs at the physics rate while agents act less often."""
+    that low-level feedback runs at the physics rate while agents act less often.
+    `model_for(model, data)`, if given, is the model each step uses (a geometry that
+    depends on the state, e.g. which arc of a two-arc sole is under the foot)."""
 
     def body(d, k):
         d = before_step(d, first_physics_step + k)
-        return physics.step(model, d), None
+        m = model if model_for is None else model_for(model, d)
+        return physics.step(m, d), None
 
     data, _ = jax.lax.scan(body, data, jnp.arange(n, dtype=jnp.int32))
     return data

@@ -33,6 +33,7 @@ from mjxbal.envs.push import PushTask, apply_body_force, push_force
 ARM_JOINTS = ("left_shoulder_pitch", "right_shoulder_pitch")
 ARMS_DOWN = 1.5708  # rad: NAO shoulder pitch with the arms beside the torso
 ACTION_MODES = ("arm_steps", "shoulder_angle")
+POLES = ("front_pole", "back_pole")  # the stand's poles the head can fall against
 
 
 @dataclasses.dataclass(frozen=True)
@@ -48,20 +49,42 @@ class NaoConfig:
     shoulder_speed: float = 8.3       # rad/s, NAO ShoulderPitch
     init_rate: float = 0.05           # rad/s: the start's pitch-rate nudge is U(-a, a)
     reward_gyro: float = 0.0          # optional shaping: reward -= reward_gyro * |rate|
-    peak_from_heel: float = sole.DEFAULT_PEAK_FROM_HEEL  # where the sole is thickest
+    upright_bonus: float = 0.0        # the paper's tried variant: + this within +-upright_band
+    upright_band: float = 0.05        # rad (paper: "angles within +-0.05 of 0")
+    start_angle: float = 0.0          # rad: starts tilted U(-a, a) (the paper's "random angles")
+    sole: sole.Sole = sole.CHOSEN     # the sole's shape (`sole.Sole`)
     actions: str = "arm_steps"        # or "shoulder_angle" (see the module docstring)
+    poles_end: bool = True            # a head-pole contact ends the episode as a fall
+    pole_dampratio: float = 0.2       # of the head-pole contact: < 1 bounces (see _load)
 
 
-def _load(peak_from_heel: float) -> mujoco.MjModel:
-    """The MJCF with soles whose thickest point is `peak_from_heel` of the foot length
-    from the heel, placed under the standing centre of mass (see `sole`)."""
+def _load(shape: sole.Sole, pole_dampratio: float) -> mujoco.MjModel:
+    """The MJCF with soles of `shape`, thickest under the standing centre of mass
+    (see `sole`), and the head-pole contact damped at `pole_dampratio` of critical:
+    the paper's robot "bounced back from the pole"; MuJoCo's default (1.0) does not
+    bounce, 0.2 sends the head back at about half its speed (restitution
+    exp(-pi z / sqrt(1 - z^2)) = 0.53)."""
     text = resources.files("mjxbal.assets").joinpath("nao.xml").read_text()
     probe = mujoco.MjSpec.from_string(text).compile()
     d = mujoco.MjData(probe)
     mujoco.mj_forward(probe, d)
     peak_x = float(d.subtree_com[probe.body("torso").id][0])
-    radius, centre, verts = sole.parts(peak_x, peak_from_heel)
     spec = mujoco.MjSpec.from_string(text)  # fresh: a compiled spec keeps its mesh hulls
+    for g in ("head",) + POLES:
+        spec.geom(g).solref = [0.02, pole_dampratio]
+    if shape.ellipse_radius is not None:
+        _smooth_soles(spec, shape, peak_x)
+        return spec.compile()
+    if sole.is_two_arc(shape):
+        back = shape.radii()[0]
+        for side in ("left", "right"):  # the back arc, sized for the larger (bounding radius)
+            ball = spec.geom(f"{side}_sole_round")
+            ball.size = [max(shape.radii()), 0.0, 0.0]
+            ball.pos = [peak_x, 0.0, back - sole.SOLE_THICKNESS]
+            flat = spec.geom(f"{side}_sole_flat")
+            flat.contype, flat.conaffinity, flat.rgba = 0, 0, [0, 0, 0, 0]
+        return spec.compile()
+    radius, centre, verts = sole.parts(peak_x, shape)
     for mesh in spec.meshes:
         mesh.uservert = verts.ravel().tolist()
     for side in ("left", "right"):
@@ -69,6 +92,50 @@ def _load(peak_from_heel: float) -> mujoco.MjModel:
         ball.size = [radius, 0.0, 0.0]
         ball.pos = centre.tolist()
     return spec.compile()
+
+
+def _smooth_soles(spec: mujoco.MjSpec, shape: sole.Sole, peak_x: float) -> None:
+    """Each sole as the one ellipsoid of `sole.ellipse` (laterally as broad as its
+    longer semi-axis, so nearly flat side to side); the two-piece geoms are retired."""
+    centre, axes, angle = sole.ellipse(shape)
+    for side in ("left", "right"):
+        ball = spec.geom(f"{side}_sole_round")
+        ball.type = mujoco.mjtGeom.mjGEOM_ELLIPSOID
+        ball.size = [axes[0], float(axes.max()), axes[1]]
+        ball.pos = [peak_x + centre[0], 0.0, centre[1] - sole.SOLE_THICKNESS]
+        ball.quat = [np.cos(angle / 2), 0.0, np.sin(angle / 2), 0.0]
+        flat = spec.geom(f"{side}_sole_flat")
+        flat.contype, flat.conaffinity, flat.rgba = 0, 0, [0, 0, 0, 0]
+
+
+class TwoArcSole:
+    """The two-arc sole's switch (see `sole`): the sphere of the back or front arc, each
+    tangent to the floor under the peak when upright, chosen by the foot's pitch sign.
+    Used by the MJX step (`model_for`) and by native MuJoCo (`set_native`) alike."""
+
+    def __init__(self, m: mujoco.MjModel, shape: sole.Sole, peak_x: float):
+        self.geoms = np.array([m.geom(f"{s}_sole_round").id for s in ("left", "right")])
+        radii = np.array(shape.radii())  # back, front
+        # each foot bottom's origin in the body (`_load` put the back arc's centre there)
+        frame = m.geom_pos[self.geoms] - [peak_x, 0.0, radii[0] - sole.SOLE_THICKNESS]
+        self.size = np.stack([np.stack([[r, 0.0, 0.0]] * 2) for r in radii])  # (2, 2, 3)
+        self.pos = np.stack([frame + [peak_x, 0.0, r - sole.SOLE_THICKNESS] for r in radii])
+
+    def model_for(self, model, data):
+        """The MJX model with the arc under each foot for `data`'s torso pitch."""
+        q = data.qpos
+        front = (q[4] * q[6] + q[3] * q[5]) >= 0  # the torso z axis leans toward +x
+        side = front.astype(jnp.int32)
+        size = model.geom_size.at[self.geoms].set(jnp.asarray(self.size, model.geom_size.dtype)[side])
+        pos = model.geom_pos.at[self.geoms].set(jnp.asarray(self.pos, model.geom_pos.dtype)[side])
+        return model.replace(geom_size=size, geom_pos=pos)
+
+    def set_native(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        """The same switch on a native model, before `mj_step`."""
+        q = d.qpos
+        side = int((q[4] * q[6] + q[3] * q[5]) >= 0)
+        m.geom_size[self.geoms] = self.size[side]
+        m.geom_pos[self.geoms] = self.pos[side]
 
 
 class NaoEnv(Env[PushTask]):
@@ -87,7 +154,7 @@ class NaoEnv(Env[PushTask]):
         if config.actions not in ACTION_MODES:
             raise ValueError(f"actions must be one of {ACTION_MODES}, got {config.actions!r}")
         self.config = config
-        m = _load(config.peak_from_heel)
+        m = _load(config.sole, config.pole_dampratio)
         self.mj_model = m
         self.model = base.put_model(m)
         self.set_timing(config.control_dt, max_steps=config.max_steps)
@@ -109,8 +176,29 @@ class NaoEnv(Env[PushTask]):
         d = mujoco.MjData(m)
         d.ctrl[:] = ARMS_DOWN
         mujoco.mj_forward(m, d)
+        self.peak_x = float(d.subtree_com[self.torso][0])
+        self.arcs = TwoArcSole(m, config.sole, self.peak_x) if sole.is_two_arc(config.sole) else None
+        if self.arcs is not None:
+            self.arcs.set_native(m, d)
+            mujoco.mj_forward(m, d)
         self.standing = base.put_data(m, d)
         self.total_mass = float(m.body_subtreemass[self.torso])
+        self._pivot = np.array([self.peak_x, 0.0, 0.0])  # the sole's peak
+        self._head = m.geom("head").id
+        self._poles_xy = np.array([m.geom_pos[m.geom(g).id][:2] for g in POLES])
+        self._touch = float(m.geom_size[self._head][0]
+                            + max(m.geom_size[m.geom(g).id][0] for g in POLES))
+
+    def pole_gap(self, data) -> jax.Array:
+        """How far (m) the head is from the nearer front/back pole of the stand; < 0 while
+        it touches one. The poles are vertical capsules taller than the robot, so the
+        sphere-capsule distance is the horizontal one."""
+        head = data.geom_xpos[self._head][:2]
+        return jnp.min(jnp.linalg.norm(head - self._poles_xy, axis=1)) - self._touch
+
+    def pole_contact(self, data) -> jax.Array:
+        """True while the head touches a pole of the stand."""
+        return self.pole_gap(data) < 0
 
     def default_task(self) -> PushTask:
         """No push: the paper's task."""
@@ -132,10 +220,26 @@ class NaoEnv(Env[PushTask]):
         small disturbances, which make it fall "randomly forwards or backwards")."""
         del task
         rate = self.config.init_rate * jax.random.uniform(key, (), minval=-1.0, maxval=1.0)
-        data = self.standing
-        data = data.replace(qvel=data.qvel.at[self.pitch_dof].set(rate))
+        k_angle = jax.random.fold_in(key, 1)
+        data = self.standing.replace(qvel=self.standing.qvel.at[self.pitch_dof].set(rate))
         obs = jnp.stack([jnp.zeros(()), rate, jnp.asarray(ARMS_DOWN)])
+        if self.config.start_angle > 0:  # held at a random angle, then let go
+            pitch = self.config.start_angle * jax.random.uniform(k_angle, (), minval=-1.0,
+                                                                 maxval=1.0)
+            data = self._tilted(data, pitch)
+            obs = obs.at[0].set(pitch)
         return Start(data=data, obs=obs, info={"target": jnp.asarray(ARMS_DOWN, jnp.float32)})
+
+    def _tilted(self, data, pitch: jax.Array):
+        """The standing pose rolled by `pitch` on the sole's peak (about the contact
+        line's height), so the start is a tilted stance rather than a lifted foot."""
+        c, s = jnp.cos(pitch / 2), jnp.sin(pitch / 2)
+        quat = jnp.array([c, 0.0, s, 0.0])  # about +y: + pitch = leaning forward
+        q = data.qpos
+        pos = q[:3] - self._pivot
+        rot = jnp.array([[jnp.cos(pitch), 0, jnp.sin(pitch)], [0, 1, 0],
+                         [-jnp.sin(pitch), 0, jnp.cos(pitch)]])
+        return data.replace(qpos=q.at[:3].set(self._pivot + rot @ pos).at[3:7].set(quat))
 
     def step_env(self, state: State, action: jax.Array, task: PushTask) -> Transition:
         """One control period. "arm_steps": action 0 moves the commanded shoulder angle
@@ -164,9 +268,15 @@ class NaoEnv(Env[PushTask]):
             return apply_body_force(d, self.torso, push_force(task, k, self.sim_dt))
 
         data = base.substeps(self.model, state.data, self.n_substeps, before,
-                             state.step * self.n_substeps)
+                             state.step * self.n_substeps,
+                             None if self.arcs is None else self.arcs.model_for)
         obs = self.observe(data)
         c = self.config
-        return Transition(data=data, obs=obs, failure=jnp.abs(obs[0]) > c.fall_angle,
-                          reward=-jnp.abs(obs[0]) - c.reward_gyro * jnp.abs(obs[1]),
+        fell = jnp.abs(obs[0]) > c.fall_angle
+        if c.poles_end:
+            fell = fell | self.pole_contact(data)
+        upright = jnp.abs(obs[0]) < c.upright_band
+        reward = (-jnp.abs(obs[0]) - c.reward_gyro * jnp.abs(obs[1])
+                  + jnp.where(upright, c.upright_bonus, 0.0))
+        return Transition(data=data, obs=obs, failure=fell, reward=reward,
                           info={"target": target.astype(jnp.float32)})

@@ -4,6 +4,7 @@ held still. Both command a shoulder angle: run them on an env made with
 `actions="shoulder_angle"` and the ad-hoc period (`adhoc_env`)."""
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import jax
@@ -37,7 +38,10 @@ def arms_still() -> Policy:
     return constant(jnp.float32(ARMS_DOWN))
 
 
-def adhoc_or_still(use_adhoc: jax.Array) -> Policy:
+def adhoc_or_still(use_adhoc: jax.Array, angle_range: Any = None) -> Policy:
     """Ad-hoc where the traced flag holds, else arms still: one compiled rollout serves
-    both."""
-    return either(use_adhoc, adhoc_policy(), arms_still())
+    both. `angle_range` (traced or not) overrides the ad-hoc scaling."""
+    config = adhoc.AdhocConfig()
+    if angle_range is not None:
+        config = dataclasses.replace(config, angle_range=angle_range)
+    return either(use_adhoc, adhoc_policy(config), arms_still())

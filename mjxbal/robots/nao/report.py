@@ -12,6 +12,8 @@ import numpy as np
 from mjxbal.agents.adhoc import AdhocConfig
 from mjxbal.envs.nao.env import ARMS_DOWN
 from mjxbal.files import pyplot, save_figure, write_csv, write_json
+from mjxbal.robots.nao import execution
+from mjxbal.robots.nao.study import ADHOC_RANGES
 
 PAPER_ROW = "eps0=1.0"
 
@@ -63,7 +65,27 @@ def group_summary(group: Any, name: str) -> dict[str, Any]:
         "longest_episode_s": round(float(lengths.max()), 2),
         "env_steps": int(np.asarray(group.runs.env_steps)[rows].sum()),
     }
-    return out | _greedy_metrics(group.greedy, rows, dt)
+    per_run = lengths.mean(1)
+    half = 1.96 * per_run.std(ddof=1) / np.sqrt(len(per_run)) if len(per_run) > 1 else 0.0
+    out["time_balanced_ci95_s"] = [round(float(per_run.mean() - half), 3),
+                                   round(float(per_run.mean() + half), 3)]
+    out |= _greedy_metrics(group.greedy, rows, dt)
+    if group.executions is not None:
+        out |= _execution_metrics(jax.tree.map(lambda x: np.asarray(x)[rows], group.executions),
+                                  dt)
+    return out
+
+
+def _execution_metrics(ex: Any, dt: float) -> dict[str, Any]:
+    """How the fixed-length executions on the stand went (`execution.scores`)."""
+    sc = execution.scores(ex, dt)
+    first = sc["first_contact_s"]
+    return {"executions": int(first.size),
+            "execution_off_poles_fraction": round(float(np.isinf(first).mean()), 3),
+            "execution_first_contact_median_s": round(float(np.median(first)), 2),
+            "execution_recoveries_mean": round(float(sc["recoveries"].mean()), 3),
+            "execution_recovered_once_fraction": round(float((sc["recoveries"] > 0).mean()), 3),
+            "execution_grows_fraction": round(float(sc["grows"].mean()), 3)}
 
 
 def _band(ax: Any, t: np.ndarray, values: np.ndarray, label: str) -> None:
@@ -108,6 +130,44 @@ def adhoc_section(traces: dict[str, Any], out_dir: str) -> dict[str, Any]:
     _trace_figure(os.path.join(out_dir, "nao_adhoc_trace.png"), np.arange(torso.shape[1]) * dt,
                   torso, shoulder, f"nao ad-hoc controller (Algorithm 1), {torso.shape[0]} runs, "
                   "mean +- std of the runs still up (paper Fig. 5)")
+    return section
+
+
+def passive_section(falls: list[Any], chosen: str, out_dir: str) -> dict[str, Any]:
+    """Each candidate sole's radii and passive falls (`soles.PassiveFall`), as CSV too."""
+    rows = {f.name: {"back_radius_m": round(f.back_radius, 4),
+                     "front_radius_m": round(f.front_radius, 4),
+                     "com_height_m": round(f.com_height, 4),
+                     "nudged_forward_falls_s": round(f.forward_s, 2),
+                     "nudged_forward_falls": {1: "forward", -1: "backward", 0: "stays up"}[f.forward_sign],
+                     "nudged_backward_falls_s": round(f.backward_s, 2),
+                     "nudged_backward_falls": {1: "forward", -1: "backward", 0: "stays up"}[f.backward_sign],
+                     "meets_constraints": f.meets, "chosen": f.name == chosen} for f in falls}
+    write_csv(os.path.join(out_dir, "nao_soles_passive.csv"),
+              [{"sole": n} | r for n, r in rows.items()])
+    return rows
+
+
+def adhoc_sweep_section(sweeps: dict[str, Any], out_dir: str) -> dict[str, Any]:
+    """The ad-hoc scaling on each sole: execution scores and a figure of traces."""
+    dt = AdhocConfig().period
+    labels = [f"angle_range {r}" for r in ADHOC_RANGES] + ["arms still"]
+    section = {sole: {lab: _execution_metrics(jax.tree.map(lambda x, i=i: np.asarray(x)[i], ex), dt)
+                      for i, lab in enumerate(labels)} for sole, ex in sweeps.items()}
+    fig, axes = pyplot().subplots(len(sweeps), len(labels), figsize=(3.2 * len(labels),
+                                                                     2.4 * len(sweeps)),
+                                  sharex=True, sharey=True, squeeze=False)
+    for r, (sole, ex) in enumerate(sweeps.items()):
+        pitch = np.asarray(ex.pitch)
+        t = np.arange(pitch.shape[-1]) * dt
+        for c, lab in enumerate(labels):
+            for k in range(min(4, pitch.shape[1])):
+                axes[r, c].plot(t, pitch[c, k], lw=0.8)
+            axes[r, c].set_title(f"{sole[:28]}\n{lab}", fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    fig.suptitle("nao ad-hoc controller on the stand: torso pitch (rad), 4 starts per panel")
+    save_figure(fig, os.path.join(out_dir, "nao_adhoc_sweep.png"))
     return section
 
 
@@ -191,21 +251,16 @@ def _comparison_tables(result: dict[str, Any]) -> dict[str, dict[str, Any]]:
     if "soles" in result:
         soles = {name: group_summary(grp, name) for name, grp in result["soles"].items()}
         if main is not None and PAPER_ROW in main.labels:
-            first = next(iter(result["passive_backward_fraction"]))
-            soles[first] = group_summary(main, PAPER_ROW)
-        for name in soles:
-            soles[name]["passive_fall_backward_fraction"] = \
-                result["passive_backward_fraction"][name]
+            soles = {result["chosen_sole"]: group_summary(main, PAPER_ROW)} | soles
         tables["sole"] = soles
     variants = {}
     if main is not None:
         for n in dict.fromkeys(main.labels):
             if not n.startswith("eps0=") or n == PAPER_ROW:
                 variants["paper recipe" if n == PAPER_ROW else n] = group_summary(main, n)
-    if "gyro" in result:
-        n = result["gyro"].labels[0]
-        variants[n] = group_summary(result["gyro"], n)
-    if len(variants) > 1 or "gyro" in result:
+    for n, grp in result.get("env_variants", {}).items():
+        variants[n] = group_summary(grp, n)
+    if len(variants) > 1:
         tables["variant"] = variants
     return tables
 
@@ -234,9 +289,14 @@ def _comparison_figure(what: str, table: dict[str, Any], out_dir: str) -> None:
 def write(result: dict[str, Any], out_dir: str, timings: dict[str, float]) -> dict[str, Any]:
     """Write every table and figure the result holds; returns the JSON payload."""
     os.makedirs(out_dir, exist_ok=True)
-    payload: dict[str, Any] = {"settings": result["settings"], "timings_s": timings}
+    payload: dict[str, Any] = {"settings": result["settings"], "timings_s": timings,
+                               "chosen_sole": result["chosen_sole"],
+                               "passive": passive_section(result["passive"], result["chosen_sole"],
+                                                          out_dir)}
     if "adhoc" in result:
         payload["adhoc"] = adhoc_section(result["adhoc"], out_dir)
+    if "adhoc_sweep" in result:
+        payload["adhoc_sweep"] = adhoc_sweep_section(result["adhoc_sweep"], out_dir)
     if "main" in result:
         payload |= dqn_section(result["main"], out_dir)
     for what, table in _comparison_tables(result).items():
@@ -249,7 +309,7 @@ def write(result: dict[str, Any], out_dir: str, timings: dict[str, float]) -> di
 def summary(payload: dict[str, Any]) -> str:
     """The payload's sections as printed lines."""
     lines = []
-    for section in ("adhoc", "dqn", "snapshots", "soles", "variants"):
+    for section in ("passive", "adhoc", "adhoc_sweep", "dqn", "snapshots", "soles", "variants"):
         if section in payload:
             lines.append(f"== {section}")
             lines += [f"  {name}: {row}" for name, row in payload[section].items()]

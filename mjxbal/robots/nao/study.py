@@ -1,7 +1,8 @@
-"""The `nao` DQN study: the paper's runs (eps0 in {1.0, 0.8, 0.6, 0.4}), many more seeds
-than its 5, the ad-hoc controller, and two tests past the paper: soles with the thickest
-point elsewhere (does the DQN's forward bias follow the sole?) and DQN changes that might
-keep the robot up longer. Every group of runs that shares an env is one vmapped,
+"""The `nao` study: the sole chosen by the paper's constraints (`soles`), the paper's
+runs on it (eps0 in {1.0, 0.8, 0.6, 0.4}, many more seeds than its 5), the ad-hoc
+controller with its scaling swept, the paper's fixed-length executions on the stand
+(`execution`), the DQN variants the paper tried and some past it, and the same on
+other soles as sensitivity rows. Every group of runs that shares an env is one vmapped,
 jitted program run in checkpointed segments (progress lines) until every run has its
 episodes."""
 from __future__ import annotations
@@ -18,25 +19,31 @@ from mjxbal.agents import dqn
 from mjxbal.agents.dqn import DQNConfig
 from mjxbal.batching import sharded_vmap
 from mjxbal.envs.contract import Env
-from mjxbal.envs.nao.env import ARMS_DOWN
+from mjxbal.envs.nao import sole as nao_sole
 from mjxbal.loops import dqn as dqn_loop
 from mjxbal.loops.rollout import Trace, rollout
-from mjxbal.robots.nao import policies
+from mjxbal.robots.nao import execution, policies, soles
 from mjxbal.robots.nao.settings import NaoStudySettings
 from mjxbal.runner.dqn_groups import train_dqn_group
 from mjxbal.runner.pieces import Runner
 
 EPS0 = (1.0, 0.8, 0.6, 0.4)
-SOLES = {"back third (paper)": 1 / 3, "middle (symmetric)": 0.5, "front third (SPEC text)": 2 / 3}
-# DQN changes tried past the paper, all with eps0 = 1 (name -> Hyper overrides).
+# Soles the DQN (eps0 = 1) and the ad-hoc sweep are also run on: the sensitivity rows.
+OTHER_SOLES = ("one-sided (parabolas to heel and toe)", "symmetric sphere (peak mid-foot)")
+ADHOC_RANGES = (0.05, 0.1, 0.2, 0.35)  # rad of torso pitch mapped onto the arms' 30 degrees
+# DQN changes, all with eps0 = 1 (name -> Hyper overrides): the warm-up the paper does not
+# give, and recipes past the paper.
 VARIANTS: dict[str, dict[str, float]] = {
+    "warm-up 128 transitions (not 1000)": {"min_replay": 128},
     "double DQN": {"double_dqn": 1.0},
     "standard target (blend 1, gamma 0.9, warm-up 128)": {"bellman_blend": 1.0, "gamma": 0.9,
                                                           "min_replay": 128},
-    "standard target + double DQN": {"bellman_blend": 1.0, "gamma": 0.9, "min_replay": 128,
-                                     "double_dqn": 1.0},
 }
-GYRO_SHAPING = 0.1  # reward -= 0.1 |pitch rate|: the "reward shaping with the gyro" variant
+# The paper's own tried variants that change the env (name -> NaoConfig overrides).
+ENV_VARIANTS: dict[str, dict[str, float]] = {
+    "upright bonus +0.05 within 0.05 rad (paper)": {"upright_bonus": 0.05},
+    "random start angles up to 0.1 rad (paper)": {"start_angle": 0.1},
+}
 
 
 @dataclasses.dataclass
@@ -49,6 +56,7 @@ class Group:
     greedy: Any               # batched GreedyTrace, (rows, starts, ...) from the target nets
     snapshots: Any | None     # greedy traces of the snapshot nets, (picked rows, K, starts, ...)
     seconds: float
+    executions: Any = None    # execution.Execution of the final nets on the stand (rows, starts, T)
 
 
 def _greedy(env: Env, config: DQNConfig, params: Any, key: jax.Array,
@@ -62,11 +70,25 @@ def _greedy(env: Env, config: DQNConfig, params: Any, key: jax.Array,
     return jax.jit(sharded_vmap(per_net, rows, s.devices))(params)
 
 
+def _executions(env: Env, config: DQNConfig, params: Any, key: jax.Array,
+                s: NaoStudySettings) -> execution.Execution:
+    """The paper's 200-action executions of each net's greedy policy on the stand."""
+    same = {f.name: getattr(env.config, f.name) for f in dataclasses.fields(env.config)}
+    stand = envs.make("nao", **(same | execution.execution_env_config()))
+    starts = jax.random.split(key, s.starts)
+    one = lambda p, k: execution.execute(stand, dqn_loop.greedy_policy(config, p), k,  # noqa: E731
+                                         s.eval_steps)
+    per_net = lambda p: jax.vmap(one, in_axes=(None, 0))(p, starts)  # noqa: E731
+    rows = jax.tree.leaves(params)[0].shape[0]
+    return jax.jit(sharded_vmap(per_net, rows, s.devices))(params)
+
+
 def run_group(runner: Runner, env: Env, config: DQNConfig, hypers: Any, labels: list[str],
               key: jax.Array, s: NaoStudySettings, name: str,
               snapshot_label: str | None = None) -> Group:
-    """Train a group, then roll out greedily its final nets and, for the rows labelled
-    `snapshot_label`, the nets saved during training (Figure 8)."""
+    """Train a group, then roll out greedily its final nets (in the training env and as
+    executions on the stand) and, for the rows labelled `snapshot_label`, the nets
+    saved during training (Figure 8)."""
     k_train, k_eval = jax.random.split(key)
     before = runner.run_s
     runs = train_dqn_group(runner, env, config, hypers, k_train, s.episodes, s.max_steps,
@@ -84,13 +106,15 @@ def run_group(runner: Runner, env: Env, config: DQNConfig, hypers: Any, labels: 
     snaps = None
     if picked.size:
         snaps = jax.tree.map(lambda x: x[rows:].reshape((picked.size, k) + x.shape[1:]), traces)
+    runner.log(f"{name}: {s.eval_steps}-action executions on the stand ...")
+    done = _executions(env, config, runs.target_params, k_eval, s)
     return Group(env=env, labels=labels, runs=runs, greedy=greedy, snapshots=snaps,
-                 seconds=seconds)
+                 seconds=seconds, executions=done)
 
 
-def adhoc_traces(s: NaoStudySettings, key: jax.Array) -> dict[str, Trace]:
+def adhoc_traces(s: NaoStudySettings, key: jax.Array, sole: nao_sole.Sole) -> dict[str, Trace]:
     """Algorithm 1 and arms still from `s.seeds` nudged starts, `s.adhoc_steps` actions."""
-    env = policies.adhoc_env()
+    env = policies.adhoc_env(sole=sole)
     keys = jax.random.split(key, s.seeds)
     flags = jnp.repeat(jnp.array([True, False]), s.seeds)  # ad-hoc rows, then arms still
     both = jax.jit(sharded_vmap(
@@ -101,34 +125,28 @@ def adhoc_traces(s: NaoStudySettings, key: jax.Array) -> dict[str, Trace]:
             "still": jax.tree.map(lambda x: x[s.seeds:], both)}
 
 
-def passive_fall_direction(peak: float, n: int = 64, seconds: float = 8.0,
-                           seed: int = 0) -> float:
-    """Fraction of nudged starts, arms still, that fall backward, for a sole variant.
-    Native MuJoCo on the same model: nothing to compile for a few hundred rollouts."""
-    import mujoco
+def adhoc_sweep(s: NaoStudySettings, key: jax.Array, sole: nao_sole.Sole
+                ) -> execution.Execution:
+    """The ad-hoc controller's scaling swept (`ADHOC_RANGES`, then arms still as the last
+    row): `s.adhoc_steps`-action executions on the stand from `s.seeds` nudged starts,
+    one program per sole. Shape (ranges + 1, seeds, T)."""
+    env = policies.adhoc_env(sole=sole, **execution.execution_env_config())
+    keys = jax.random.split(key, s.seeds)
+    ranges = jnp.asarray(ADHOC_RANGES + (1.0,), jnp.float32)
+    still = jnp.arange(len(ADHOC_RANGES) + 1) == len(ADHOC_RANGES)
 
-    env = envs.make("nao", peak_from_heel=peak)
-    m = env.mj_model
-    rates = np.random.default_rng(seed).uniform(-1, 1, n) * env.config.init_rate
-    backward = 0
-    d = mujoco.MjData(m)
-    for rate in rates:
-        mujoco.mj_resetData(m, d)
-        d.ctrl[:] = ARMS_DOWN
-        d.qvel[env.pitch_dof] = rate
-        pitch = 0.0
-        for _ in range(int(seconds / m.opt.timestep)):
-            mujoco.mj_step(m, d)
-            z = d.xmat[env.torso].reshape(3, 3)[:, 2]
-            pitch = float(np.arctan2(z[0], z[2]))
-            if abs(pitch) > env.config.fall_angle:
-                break
-        backward += pitch < -env.config.fall_angle
-    return backward / n
+    def one(k, angle_range, is_still):
+        policy = policies.adhoc_or_still(~is_still, angle_range)
+        return execution.execute(env, policy, k, s.adhoc_steps)
+
+    rows = len(ADHOC_RANGES) + 1
+    flat = jax.jit(sharded_vmap(lambda k, r, f: one(k, r, f), rows * s.seeds, s.devices))(
+        jnp.tile(keys, (rows, 1)), jnp.repeat(ranges, s.seeds), jnp.repeat(still, s.seeds))
+    return jax.tree.map(lambda x: x.reshape((rows, s.seeds) + x.shape[1:]), flat)
 
 
 def _main_rows(s: NaoStudySettings) -> list[tuple[str, dict[str, float]]]:
-    """The rows of the default-sole group: eps0 settings and DQN variants (one program)."""
+    """The rows of the chosen sole's group: eps0 settings and DQN variants (one program)."""
     rows: list[tuple[str, dict[str, float]]] = []
     if "paper" in s.parts:
         rows += [(f"eps0={e}", {"eps0": e}) for e in EPS0]
@@ -145,28 +163,32 @@ def run(s: NaoStudySettings, runner: Runner) -> dict[str, Any]:
     """Everything the figures and the JSON report need."""
     config = DQNConfig()
     k_paper, k_soles, k_var, k_adhoc = jax.random.split(jax.random.PRNGKey(s.seed), 4)
-    out: dict[str, Any] = {"settings": dataclasses.asdict(s)}
+    falls = [soles.passive_fall(n, shape) for n, shape in soles.candidates().items()]
+    chosen = soles.choose_sole(falls)
+    runner.log(f"sole chosen by the rule: {chosen.name}")
+    out: dict[str, Any] = {"settings": dataclasses.asdict(s), "passive": falls,
+                           "chosen_sole": chosen.name}
     paper_rows = _stack([dqn.hyper(config, 1.0)] * s.seeds)
     if rows := _main_rows(s):
         labels = [name for name, _ in rows for _ in range(s.seeds)]
         hypers = _stack([dqn.hyper(config, **v) for _, v in rows for _ in range(s.seeds)])
-        out["main"] = run_group(runner, envs.make("nao"), config, hypers, labels, k_paper, s,
-                                "DQN (default sole)",
+        out["main"] = run_group(runner, envs.make("nao", sole=chosen.shape), config, hypers,
+                                labels, k_paper, s, f"DQN ({chosen.name})",
                                 snapshot_label="eps0=1.0" if "paper" in s.parts else None)
     if "variants" in s.parts:
-        env = envs.make("nao", reward_gyro=GYRO_SHAPING)
-        out["gyro"] = run_group(runner, env, config, paper_rows,
-                                [f"gyro shaping {GYRO_SHAPING}"] * s.seeds, k_var, s,
-                                "DQN (gyro-shaped reward)")
+        out["env_variants"] = {
+            name: run_group(runner, envs.make("nao", sole=chosen.shape, **over), config,
+                            paper_rows, [name] * s.seeds, k_var, s, f"DQN ({name})")
+            for name, over in ENV_VARIANTS.items()}
+    named = {f.name: f.shape for f in falls}
     if "soles" in s.parts:
-        out["soles"], out["passive_backward_fraction"] = {}, {}
-        for name, peak in SOLES.items():
-            out["passive_backward_fraction"][name] = passive_fall_direction(peak, seed=s.seed)
-            if peak == 1 / 3 and "main" in out and "paper" in s.parts:
-                continue  # the default sole's eps0 = 1 runs are in "main"
-            env = envs.make("nao", peak_from_heel=peak)
-            out["soles"][name] = run_group(runner, env, config, paper_rows, [name] * s.seeds,
-                                           k_soles, s, f"DQN (sole peak {peak:.2f} from the heel)")
+        out["soles"] = {name: run_group(runner, envs.make("nao", sole=named[name]), config,
+                                        paper_rows, [name] * s.seeds, k_soles, s,
+                                        f"DQN ({name})")
+                        for name in OTHER_SOLES}
     if "paper" in s.parts:
-        out["adhoc"] = adhoc_traces(s, k_adhoc)
+        out["adhoc"] = adhoc_traces(s, k_adhoc, chosen.shape)
+        runner.log("ad-hoc scaling swept on each sole ...")
+        out["adhoc_sweep"] = {name: adhoc_sweep(s, k_adhoc, named[name])
+                              for name in (chosen.name,) + OTHER_SOLES}
     return out
