@@ -26,7 +26,7 @@ def nao_env():
 
 @pytest.fixture(scope="module")
 def hold_run(nao_env):
-    """Arms held down, from a given initial pitch rate, for 60 control steps (5.2 s)."""
+    """Arms held down, from a given initial pitch rate, for 120 control steps (10.3 s)."""
     env = nao_env
 
     def run(rate):
@@ -36,7 +36,7 @@ def hold_run(nao_env):
         def body(st, _):
             nxt = env.step_target(st, jnp.float32(1.5708), NO_PUSH)
             return nxt, (nxt.obs, nxt.failed)
-        return jax.lax.scan(body, s, None, length=60)[1]
+        return jax.lax.scan(body, s, None, length=120)[1]
     return jax.jit(jax.vmap(run))
 
 
@@ -54,9 +54,10 @@ def test_mass_and_height_match_spec(nao_env):
     assert m.actuator_forcerange[0] == pytest.approx((-1.33, 1.33))
 
 
-def test_sole_in_the_mjcf_is_the_generated_profile(nao_env):
-    """The asset's numbers are what `nao_sole` computes for the default sole."""
-    m = nao_env.mj_model
+def test_sole_in_the_mjcf_is_the_generated_profile():
+    """The asset's numbers are what `nao_sole` computes for the one-sided sole."""
+    from mjxbal import envs
+    m = envs.make("nao", sole=nao_sole.ONE_SIDED).mj_model
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
     with open(base.asset_path("nao.xml")) as f:
@@ -79,22 +80,49 @@ def test_sole_in_the_mjcf_is_the_generated_profile(nao_env):
 
 
 def test_sole_peak_position_sets_curvature():
-    back, front = nao_sole.curvature_radii(1 / 3)
+    back, front = nao_sole.ONE_SIDED.radii()
     assert back < front  # the short back side is the sharply curved one
-    assert nao_sole.curvature_radii(0.5)[0] == pytest.approx(nao_sole.curvature_radii(0.5)[1])
+    assert back == pytest.approx((0.16 / 3) ** 2 / (2 * 0.016))
+    assert nao_sole.Sole(0.5).radii()[0] == pytest.approx(nao_sole.Sole(0.5).radii()[1])
+    assert nao_sole.CHOSEN.radii() == pytest.approx((back, 0.28))
     with pytest.raises(ValueError):
-        nao_sole.profile(1.2)
+        nao_sole.Sole(1.2)
+    with pytest.raises(ValueError, match="both side radii"):
+        nao_sole.Sole(1 / 3, back_radius=0.1)
+
+
+def test_ellipse_sole_meets_heel_and_toe_with_its_radius():
+    """The tilted ellipse: lowest at the peak, thickness below the foot there, through
+    heel and toe, with the asked radius of curvature; too small a radius is refused."""
+    shape = nao_sole.Sole(1 / 3, ellipse_radius=0.26)
+    centre, axes, angle = nao_sole.ellipse(shape)
+    q = np.array([[np.cos(angle), np.sin(angle)], [-np.sin(angle), np.cos(angle)]])
+    phi = np.linspace(-np.pi, np.pi, 200001)
+    pts = centre + (q @ np.stack([axes[0] * np.cos(phi), axes[1] * np.sin(phi)])).T
+    low = pts[np.argmin(pts[:, 1])]
+    np.testing.assert_allclose(low, [0.0, 0.0], atol=1e-5)
+    bottom = pts[np.abs(pts[:, 1] - nao_sole.SOLE_THICKNESS) < 2e-5][:, 0]
+    assert bottom.min() == pytest.approx(-0.16 / 3, abs=5e-4)
+    assert bottom.max() == pytest.approx(0.32 / 3, abs=5e-4)
+    near = np.abs(pts[:, 0]) < 0.004
+    fit = np.polyfit(pts[near & (pts[:, 1] < 1e-3)][:, 0], pts[near & (pts[:, 1] < 1e-3)][:, 1], 2)
+    assert 1 / (2 * fit[0]) == pytest.approx(0.26, rel=0.02)
+    with pytest.raises(ValueError, match="hyperbola"):
+        nao_sole.ellipse(nao_sole.Sole(1 / 3, ellipse_radius=0.15))
 
 
 def test_rounded_sole_rocks_and_falls_either_way(hold_run, nao_env):
-    """Arms still, nudged forward or backward: the robot rocks and is down (past the
-    fall angle) within a few seconds, never standing on the sole like a flat foot."""
+    """Arms still, nudged backward or forward: the robot rocks and is down (on a pole)
+    the way it was nudged, backward sooner (the paper's easier way), never standing on
+    the sole like a flat foot."""
     obs, failed = hold_run(jnp.array([-0.1, 0.1]))
-    for i in range(2):
+    fell_at = []
+    for i, sign in enumerate((-1, 1)):
         assert failed[i].max() == 1.0
-        fell_at = int(np.argmax(np.asarray(failed[i]) > 0)) * nao_env.config.control_dt
-        assert 0.3 < fell_at < 4.0
-        assert np.abs(np.asarray(obs[i, :, 0])).max() > nao_env.config.fall_angle
+        k = int(np.argmax(np.asarray(failed[i]) > 0))
+        fell_at.append((k + 1) * nao_env.config.control_dt)
+        assert np.sign(obs[i, k, 0]) == sign
+    assert 0.3 < fell_at[0] < fell_at[1] < 10.0
     # It rocks: the pitch moves smoothly (no jump larger than the control step allows).
     assert np.abs(np.diff(np.asarray(obs[0, :10, 0]))).max() < 0.1
 
@@ -143,6 +171,7 @@ def test_mjx_matches_native_mujoco(nao_env):
         d.qpos[:], d.qvel[:], d.ctrl[:] = start
         for _ in range(env.n_substeps):
             d.ctrl[:] += np.clip(tgt - d.ctrl, -max_move, max_move)
+            env.arcs.set_native(m, d)  # the two-arc sole's switch, as the MJX step does
             mujoco.mj_step(m, d)
         np.testing.assert_allclose(qpos[i], d.qpos, atol=1e-3)
         np.testing.assert_allclose(qvel[i], d.qvel, atol=5e-2)

@@ -7,10 +7,16 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from mjxbal.envs.nao import sole as nao_sole
 from mjxbal.envs.nao.env import ARMS_DOWN
 from mjxbal.loops.rollout import Trace
 from mjxbal.robots.nao import report
-from mjxbal.robots.nao.study import SOLES, Group
+from mjxbal.robots.nao.execution import Execution
+from mjxbal.robots.nao.soles import PassiveFall
+from mjxbal.robots.nao.study import ADHOC_RANGES, OTHER_SOLES, Group
+from mjxbal.runner.readings import Reading
+
+CHOSEN = "two arcs, front 0.28 m"
 
 EPISODES, T, STARTS, K = 6, 20, 3, 2
 
@@ -26,6 +32,15 @@ def fake_trace(rng, lead):
                  alive=alive)
 
 
+def fake_execution(rng, lead):
+    pitch = rng.normal(0.0, 0.1, lead + (T,))
+    return Execution(pitch=pitch, shoulder=pitch + ARMS_DOWN, pole=np.abs(pitch) > 0.2)
+
+
+def fake_fall(name, shape):
+    return PassiveFall(name, shape, *shape.radii(), 0.286, 2.0, 1, 1.5, -1)
+
+
 def fake_group(rng, labels, snapshots=False):
     rows = len(labels)
     runs = SimpleNamespace(
@@ -36,18 +51,26 @@ def fake_group(rng, labels, snapshots=False):
     return Group(env=SimpleNamespace(dt=0.086), labels=labels, runs=runs,
                  greedy=fake_trace(rng, (rows, STARTS)),
                  snapshots=fake_trace(rng, (picked, K, STARTS)) if snapshots else None,
-                 seconds=1.0)
+                 seconds=1.0, executions=fake_execution(rng, (rows, STARTS)))
 
 
 @pytest.fixture(scope="module")
 def written(tmp_path_factory):
     rng = np.random.default_rng(0)
     labels = [n for n in ("eps0=1.0", "eps0=0.4", "double DQN") for _ in range(2)]
-    result = {"settings": {"seeds": 2}, "main": fake_group(rng, labels, snapshots=True),
-              "gyro": fake_group(rng, ["gyro shaping 0.1"] * 2),
-              "soles": {n: fake_group(rng, [n] * 2) for n in list(SOLES)[1:]},
-              "passive_backward_fraction": {n: 0.5 for n in SOLES},
-              "adhoc": {"adhoc": fake_trace(rng, (4,)), "still": fake_trace(rng, (4,))}}
+    soles = (CHOSEN,) + OTHER_SOLES
+    main = fake_group(rng, labels, snapshots=True)
+    bonus = fake_group(rng, ["upright bonus"] * 2)
+    result = {"settings": {"seeds": 2}, "main": main,
+              "readings": tuple(Reading(n) for n in ("eps0=1.0", "eps0=0.4", "double DQN",
+                                                     "upright bonus")),
+              "by_reading": {"eps0=1.0": main, "eps0=0.4": main, "double DQN": main,
+                             "upright bonus": bonus},
+              "chosen_sole": CHOSEN,
+              "passive": [fake_fall(CHOSEN, nao_sole.CHOSEN)]
+              + [fake_fall(n, nao_sole.SOLES[n]) for n in OTHER_SOLES],
+              "adhoc": {"adhoc": fake_trace(rng, (4,)), "still": fake_trace(rng, (4,))},
+              "adhoc_sweep": {n: fake_execution(rng, (len(ADHOC_RANGES) + 1, 4)) for n in soles}}
     out = tmp_path_factory.mktemp("report")
     return result, report.write(result, str(out), {"wall": 1.0}), out
 
@@ -55,12 +78,15 @@ def written(tmp_path_factory):
 def test_every_figure_and_table_is_written(written):
     _, payload, out = written
     for name in ("nao_adhoc_trace.png", "nao_dqn_training.png", "nao_eps0.png",
-                 "nao_dqn_trace.png", "nao_dqn_snapshots.png", "nao_soles.png", "nao_soles.csv",
-                 "nao_variants.png", "nao_variants.csv", "nao_dqn_time_balanced.csv"):
+                 "nao_dqn_trace.png", "nao_dqn_snapshots.png", "nao_readings.png",
+                 "nao_readings.csv", "nao_dqn_time_balanced.csv", "nao_dqn_readings.md",
+                 "nao_adhoc_readings.md", "nao_adhoc_sweep.png", "nao_soles_passive.csv"):
         assert (out / name).stat().st_size > 0, name
     assert json.loads((out / "nao_study.json").read_text()) == json.loads(json.dumps(payload))
-    assert set(payload["variants"]) == {"paper recipe", "double DQN", "gyro shaping 0.1"}
-    assert set(payload["soles"]) == set(SOLES)  # the default sole's runs come from "main"
+    assert set(payload["readings"]) == {"eps0=1.0", "eps0=0.4", "double DQN", "upright bonus"}
+    table = (out / "nao_dqn_readings.md").read_text()
+    assert "upright bonus" in table and "recover from a pole" in table
+    assert payload["passive"][CHOSEN]["chosen"] and payload["passive"][CHOSEN]["meets_constraints"]
     assert set(payload["snapshots"]) == {"500", "1000"}
     assert "== dqn" in report.summary(payload)
 
@@ -80,3 +106,14 @@ def test_summaries_are_the_numbers_they_claim(written):
     assert row["forward_action_fraction"] == pytest.approx(forward, abs=1e-3)
     adhoc = payload["adhoc"]["adhoc"]
     assert adhoc["fell_fraction"] == pytest.approx(float(result["adhoc"]["adhoc"].failed.mean()))
+
+
+def test_execution_scores_are_the_numbers_they_claim(written):
+    result, payload, _ = written
+    ex = result["main"].executions
+    pole = np.asarray(ex.pole[:2])
+    row = payload["dqn"]["eps0=1.0"]
+    assert row["executions"] == 2 * STARTS
+    assert row["execution_off_poles_fraction"] == pytest.approx((~pole.any(-1)).mean(), abs=1e-3)
+    sweep = payload["adhoc_sweep"][CHOSEN]
+    assert set(sweep) == {f"angle_range {r}" for r in ADHOC_RANGES} | {"arms still"}

@@ -106,6 +106,9 @@ class Hyper:
     bellman_blend: jax.Array  # 1 = standard DQN target
     double_dqn: jax.Array     # 1.0 = double-DQN target
     min_replay: jax.Array     # transitions stored before the first gradient step (int32)
+    train_every: jax.Array    # env steps between gradient steps (int32)
+    copy_every: jax.Array     # > 0: copy the target every this many env steps (int32);
+    #                           0: the recipe's copy at an episode's end (`target_update`)
 
 
 def hyper(config: DQNConfig, eps0: Any = 1.0, **overrides: Any) -> Hyper:
@@ -114,7 +117,9 @@ def hyper(config: DQNConfig, eps0: Any = 1.0, **overrides: Any) -> Hyper:
     values = {"eps0": f(eps0), "gamma": f(config.gamma),
               "bellman_blend": f(config.bellman_blend),
               "double_dqn": f(1.0 if config.double_dqn else 0.0),
-              "min_replay": jnp.asarray(config.min_replay, jnp.int32)}
+              "min_replay": jnp.asarray(config.min_replay, jnp.int32),
+              "train_every": jnp.asarray(config.train_every, jnp.int32),
+              "copy_every": jnp.zeros((), jnp.int32)}
     for name, value in overrides.items():
         if name not in values:
             raise ValueError(f"unknown DQN hyperparameter {name!r}")
@@ -255,7 +260,9 @@ def _update_target(config: DQNConfig, state: DQNState, steps: jax.Array,
     if config.target_update == "steps":
         copy = steps >= config.target_period
     else:
-        copy = done & (steps >= config.target_copy_min_steps)
+        every = state.hyper.copy_every
+        copy = jnp.where(every > 0, steps >= every,
+                         done & (steps >= config.target_copy_min_steps))
     target = jax.tree.map(lambda o, t: jnp.where(copy, o, t), state.params,
                           state.target_params)
     return state.replace(target_params=target,
@@ -267,8 +274,9 @@ def update(config: DQNConfig, state: DQNState, obs: jax.Array, action: jax.Array
            done: jax.Array) -> tuple[DQNState, jax.Array]:
     """Store one transition and do what Algorithm 2 does after an env step.
 
-    The online net takes a gradient step when `steps_since_copy % train_every == 0` or
-    the episode is `done`, once the memory holds `min_replay` transitions. Then the
+    The online net takes a gradient step when `steps_since_copy % train_every == 0` (the
+    transitions stored, with `copy_every`) or the episode is `done`, once the memory
+    holds `min_replay` transitions. Then the
     target net is updated (`_update_target`; by default a copy when `done` once
     `target_copy_min_steps` steps have passed), and when `done` the episode counter
     advances. `terminal` (no bootstrap) and `done` (episode end) are separate so that a
@@ -278,7 +286,10 @@ def update(config: DQNConfig, state: DQNState, obs: jax.Array, action: jax.Array
     steps = state.steps_since_copy + 1
     done = jnp.asarray(done) > 0
     ready = replay.size(memory) >= state.hyper.min_replay
-    train_now = ready & ((steps % config.train_every == 0) | done)
+    # the recipe counts gradient steps on the steps since the last target copy; a copy
+    # every few steps would reset that count too often, so it counts stored transitions
+    phase = jnp.where(state.hyper.copy_every > 0, state.inserted + 1, steps)
+    train_now = ready & ((phase % state.hyper.train_every == 0) | done)
     state = state.replace(buffer=memory, steps_since_copy=steps)
     skip = lambda: ((state.params, state.opt_state, memory.key),
                     jnp.full((), jnp.nan, jnp.float32))

@@ -14,6 +14,8 @@ from mjxbal.envs.nao.env import ARMS_DOWN
 from mjxbal.files import pyplot, save_figure, write_csv, write_json
 from mjxbal.robots.nao import execution
 from mjxbal.robots.nao.study import ADHOC_RANGES
+from mjxbal.runner import readings
+from mjxbal.runner.readings import Claim, Reading
 
 PAPER_ROW = "eps0=1.0"
 
@@ -85,6 +87,8 @@ def _execution_metrics(ex: Any, dt: float) -> dict[str, Any]:
             "execution_first_contact_median_s": round(float(np.median(first)), 2),
             "execution_recoveries_mean": round(float(sc["recoveries"].mean()), 3),
             "execution_recovered_once_fraction": round(float((sc["recoveries"] > 0).mean()), 3),
+            "execution_recovered_or_off_fraction": round(float(((sc["recoveries"] > 0)
+                                                                | np.isinf(first)).mean()), 3),
             "execution_grows_fraction": round(float(sc["grows"].mean()), 3)}
 
 
@@ -244,30 +248,47 @@ def dqn_section(g: Any, out_dir: str) -> dict[str, Any]:
     return payload
 
 
-def _comparison_tables(result: dict[str, Any]) -> dict[str, dict[str, Any]]:
-    """Summaries by sole and by DQN variant, each against the paper's recipe."""
-    tables: dict[str, dict[str, Any]] = {}
-    main = result.get("main")
-    if "soles" in result:
-        soles = {name: group_summary(grp, name) for name, grp in result["soles"].items()}
-        if main is not None and PAPER_ROW in main.labels:
-            soles = {result["chosen_sole"]: group_summary(main, PAPER_ROW)} | soles
-        tables["sole"] = soles
-    variants = {}
-    if main is not None:
-        for n in dict.fromkeys(main.labels):
-            if not n.startswith("eps0=") or n == PAPER_ROW:
-                variants["paper recipe" if n == PAPER_ROW else n] = group_summary(main, n)
-    for n, grp in result.get("env_variants", {}).items():
-        variants[n] = group_summary(grp, n)
-    if len(variants) > 1:
-        tables["variant"] = variants
-    return tables
+DQN_CLAIMS = (
+    Claim("training episodes under 5 s", "most (Fig. 6)",
+          lambda r: r["episodes_under_5s_fraction"], lambda f: f > 0.5),
+    Claim("time balanced while training (s)", "mostly under 4 s (Fig. 6)",
+          lambda r: r["time_balanced_mean_s"], lambda f: None),
+    Claim("200-action executions that recover from a pole or stay off it",
+          "recovers repeatedly (Fig. 7)",
+          lambda r: r["execution_recovered_or_off_fraction"], lambda f: f > 0.5),
+    Claim("greedy actions moving the arms forward", "a forward bias (Figs. 7, 8)",
+          lambda r: r["forward_action_fraction"], lambda f: f > 0.5),
+)
+ADHOC_CLAIMS = (
+    Claim("executions growing for 5 s or more before the first pole contact",
+          "an oscillation that grows, then a fall (Fig. 5)",
+          lambda r: r["execution_grows_fraction"], lambda f: f > 0.5),
+    Claim("first pole contact (median s)", "within the 15.7 s execution (Fig. 5)",
+          lambda r: r["execution_first_contact_median_s"], lambda f: f <= 15.7),
+)
+
+
+def dqn_readings_section(result: dict[str, Any], out_dir: str) -> dict[str, Any]:
+    """Every DQN reading's summary, its readings x claims table and a comparison figure."""
+    rows = {r.name: group_summary(result["by_reading"][r.name], r.name)
+            for r in result["readings"]}
+    readings.write(out_dir, result["readings"], DQN_CLAIMS, rows, stem="nao_dqn_readings")
+    _comparison_figure("reading", rows, out_dir)
+    return rows
+
+
+def adhoc_readings_section(sweep: dict[str, dict[str, Any]], out_dir: str) -> None:
+    """The ad-hoc sweep (sole x scaling) as a readings x claims table."""
+    found = [(f"{sole}, {lab}", metrics) for sole, by in sweep.items()
+             for lab, metrics in by.items()]
+    listed = [Reading(name, {}, "angle_range: torso pitch mapped onto the arms' 30 degrees "
+                      "(the paper leaves the scaling open)") for name, _ in found]
+    readings.write(out_dir, listed, ADHOC_CLAIMS, dict(found), stem="nao_adhoc_readings")
 
 
 def _comparison_figure(what: str, table: dict[str, Any], out_dir: str) -> None:
     names = list(table)
-    fig, axes = pyplot().subplots(1, 2, figsize=(11, 3.8))
+    fig, axes = pyplot().subplots(1, 2, figsize=(12, 1.5 + 0.32 * len(names)))
     y = np.arange(len(names))
     axes[0].barh(y, [table[n]["time_balanced_mean_s"] for n in names], label="training episodes")
     axes[0].barh(y + 0.35, [table[n]["greedy_time_balanced_s"] for n in names], height=0.35,
@@ -279,7 +300,7 @@ def _comparison_figure(what: str, table: dict[str, Any], out_dir: str) -> None:
     axes[1].axvline(0.5, color="k", lw=0.8)
     axes[1].set_yticks(y, [""] * len(names))
     axes[1].set_xlabel("greedy actions that move the arms forward (fraction)")
-    fig.suptitle(f"nao DQN by {what}, eps0 = 1")
+    fig.suptitle(f"nao DQN by {what}")
     save_figure(fig, os.path.join(out_dir, f"nao_{what}s.png"))
     write_csv(os.path.join(out_dir, f"nao_{what}s.csv"),
               [{what: n} | {k: v for k, v in table[n].items() if not isinstance(v, list)}
@@ -297,11 +318,11 @@ def write(result: dict[str, Any], out_dir: str, timings: dict[str, float]) -> di
         payload["adhoc"] = adhoc_section(result["adhoc"], out_dir)
     if "adhoc_sweep" in result:
         payload["adhoc_sweep"] = adhoc_sweep_section(result["adhoc_sweep"], out_dir)
+    if "adhoc_sweep" in payload:
+        adhoc_readings_section(payload["adhoc_sweep"], out_dir)
     if "main" in result:
         payload |= dqn_section(result["main"], out_dir)
-    for what, table in _comparison_tables(result).items():
-        payload[f"{what}s"] = table
-        _comparison_figure(what, table, out_dir)
+        payload["readings"] = dqn_readings_section(result, out_dir)
     write_json(os.path.join(out_dir, "nao_study.json"), payload)
     return payload
 
@@ -309,7 +330,7 @@ def write(result: dict[str, Any], out_dir: str, timings: dict[str, float]) -> di
 def summary(payload: dict[str, Any]) -> str:
     """The payload's sections as printed lines."""
     lines = []
-    for section in ("passive", "adhoc", "adhoc_sweep", "dqn", "snapshots", "soles", "variants"):
+    for section in ("passive", "adhoc", "adhoc_sweep", "dqn", "snapshots", "readings"):
         if section in payload:
             lines.append(f"== {section}")
             lines += [f"  {name}: {row}" for name, row in payload[section].items()]

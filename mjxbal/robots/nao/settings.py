@@ -55,9 +55,22 @@ class NaoStudySettings:
     starts: int = 4             # nudged starts per greedy evaluation
     eval_steps: int = 200       # the paper's Figure 7: 200 actions, 17.2 s
     adhoc_steps: int = 300      # the paper's Figure 5: 300 actions, 15.5 s
+    # What a reading (`study.READINGS`) may change; None = the DQN recipe's default.
+    sole: str = ""              # a `soles.candidates()` name; "" = the one the rule picks
+    pole_dampratio: float = 0.2
+    upright_bonus: float = 0.0
+    start_angle: float = 0.0
+    episode_factor: int = 1     # episodes and step budget times this
+    eps0: float = 1.0
+    min_replay: int | None = None
+    train_every: int | None = None
+    copy_every: int | None = None
+    double_dqn: float | None = None
+    bellman_blend: float | None = None
+    gamma: float | None = None
 
     def extra_problems(self) -> list[str]:
-        groups = 4 + 3  # the largest group: the eps0 rows and the variants share a program
+        groups = 10  # the largest group: the readings that differ only in the DQN's Hyper
         out = [device_problem(self.devices),
                memory_problem(self.seeds * groups * RUN_BYTES, f"{self.seeds} runs per setting")]
         return [p for p in out if p]

@@ -24,26 +24,45 @@ from mjxbal.loops import dqn as dqn_loop
 from mjxbal.loops.rollout import Trace, rollout
 from mjxbal.robots.nao import execution, policies, soles
 from mjxbal.robots.nao.settings import NaoStudySettings
+from mjxbal.runner import readings
 from mjxbal.runner.dqn_groups import train_dqn_group
 from mjxbal.runner.pieces import Runner
+from mjxbal.runner.readings import Reading
 
 EPS0 = (1.0, 0.8, 0.6, 0.4)
-# Soles the DQN (eps0 = 1) and the ad-hoc sweep are also run on: the sensitivity rows.
+# Soles the ad-hoc sweep also runs on (the DQN's are readings): the sensitivity rows.
 OTHER_SOLES = ("one-sided (parabolas to heel and toe)", "symmetric sphere (peak mid-foot)")
 ADHOC_RANGES = (0.05, 0.1, 0.2, 0.35)  # rad of torso pitch mapped onto the arms' 30 degrees
-# DQN changes, all with eps0 = 1 (name -> Hyper overrides): the warm-up the paper does not
-# give, and recipes past the paper.
-VARIANTS: dict[str, dict[str, float]] = {
-    "warm-up 128 transitions (not 1000)": {"min_replay": 128},
-    "double DQN": {"double_dqn": 1.0},
-    "standard target (blend 1, gamma 0.9, warm-up 128)": {"bellman_blend": 1.0, "gamma": 0.9,
-                                                          "min_replay": 128},
-}
-# The paper's own tried variants that change the env (name -> NaoConfig overrides).
-ENV_VARIANTS: dict[str, dict[str, float]] = {
-    "upright bonus +0.05 within 0.05 rad (paper)": {"upright_bonus": 0.05},
-    "random start angles up to 0.1 rad (paper)": {"start_angle": 0.1},
-}
+HYPER_FIELDS = ("eps0", "min_replay", "train_every", "copy_every", "double_dqn",
+                "bellman_blend", "gamma")
+TRACED = frozenset(HYPER_FIELDS)  # a run's `dqn.Hyper`: readings of one program
+PAPER_READINGS = tuple(
+    Reading(f"eps0={e}", {"eps0": e}, "Algorithm 2 as written (Fig. 9's initial rates), on the "
+            "sole the paper's constraints pick, the stand's poles bouncing")
+    for e in EPS0)
+VARIANT_READINGS = (
+    Reading("target copied every 2 steps", {"copy_every": 2},
+            "'copy the weights ... to the target model more often, from every 4 steps to "
+            "every 2 steps' (section 4.2), read as the target copy"),
+    Reading("online net trained every 2 steps", {"train_every": 2},
+            "the same sentence read as the training interval (Algorithm 2 trains every 4)"),
+    Reading("warm-up 128 transitions", {"min_replay": 128},
+            "the paper gives no warm-up; the recipe's 1000 costs about half the episodes"),
+    Reading("double DQN", {"double_dqn": 1.0}, "past the paper"),
+    Reading("standard target (blend 1, gamma 0.9, warm-up 128)",
+            {"bellman_blend": 1.0, "gamma": 0.9, "min_replay": 128}, "past the paper"),
+    Reading("upright bonus +0.05 within 0.05 rad", {"upright_bonus": 0.05},
+            "'a small positive reward whenever the torso was ... within +-0.05' (section 4.2); "
+            "its size is not given"),
+    Reading("random start angles up to 0.1 rad", {"start_angle": 0.1},
+            "'holding the robot at a variety of random angles' (section 5); the range is ours"),
+    Reading("3x the episodes (300)", {"episode_factor": 3},
+            "'higher number of episodes have been tried as well' (section 4.2)"),
+    Reading("poles without bounce", {"pole_dampratio": 1.0},
+            "MuJoCo's critically damped contact: the head does not bounce off a pole"),
+)
+SOLE_READINGS = tuple(Reading(name, {"sole": name}, "a sole that misses the paper's "
+                              "constraints: the sensitivity row") for name in OTHER_SOLES)
 
 
 @dataclasses.dataclass
@@ -83,9 +102,9 @@ def _executions(env: Env, config: DQNConfig, params: Any, key: jax.Array,
     return jax.jit(sharded_vmap(per_net, rows, s.devices))(params)
 
 
-def run_group(runner: Runner, env: Env, config: DQNConfig, hypers: Any, labels: list[str],
-              key: jax.Array, s: NaoStudySettings, name: str,
-              snapshot_label: str | None = None) -> Group:
+def run_group_dqn(runner: Runner, env: Env, config: DQNConfig, hypers: Any,
+                  labels: list[str], key: jax.Array, s: NaoStudySettings, name: str,
+                  snapshot_label: str | None = None) -> Group:
     """Train a group, then roll out greedily its final nets (in the training env and as
     executions on the stand) and, for the rows labelled `snapshot_label`, the nets
     saved during training (Figure 8)."""
@@ -145,50 +164,66 @@ def adhoc_sweep(s: NaoStudySettings, key: jax.Array, sole: nao_sole.Sole
     return jax.tree.map(lambda x: x.reshape((rows, s.seeds) + x.shape[1:]), flat)
 
 
-def _main_rows(s: NaoStudySettings) -> list[tuple[str, dict[str, float]]]:
-    """The rows of the chosen sole's group: eps0 settings and DQN variants (one program)."""
-    rows: list[tuple[str, dict[str, float]]] = []
-    if "paper" in s.parts:
-        rows += [(f"eps0={e}", {"eps0": e}) for e in EPS0]
-    if "variants" in s.parts:
-        rows += [(name, {"eps0": 1.0} | v) for name, v in VARIANTS.items()]
-    return rows
+def study_readings(s: NaoStudySettings) -> tuple[Reading, ...]:
+    """The readings `s.parts` asks for, the paper's first."""
+    return ((PAPER_READINGS if "paper" in s.parts else ())
+            + (VARIANT_READINGS if "variants" in s.parts else ())
+            + (SOLE_READINGS if "soles" in s.parts else ()))
+
+
+def _env_for(s: NaoStudySettings, shapes: dict[str, nao_sole.Sole], chosen: str) -> Env:
+    """The training env a reading's settings describe."""
+    return envs.make("nao", sole=shapes[s.sole or chosen], pole_dampratio=s.pole_dampratio,
+                     upright_bonus=s.upright_bonus, start_angle=s.start_angle)
+
+
+def _hyper(config: DQNConfig, s: NaoStudySettings) -> dqn.Hyper:
+    """A run's `dqn.Hyper` from a reading's settings (None = the recipe's)."""
+    given = {f: getattr(s, f) for f in HYPER_FIELDS if getattr(s, f) is not None}
+    return dqn.hyper(config, **given)
 
 
 def _stack(hypers: list[dqn.Hyper]) -> dqn.Hyper:
     return jax.tree.map(lambda *x: jnp.stack(x), *hypers)
 
 
+def _dqn_readings(s: NaoStudySettings, runner: Runner, shapes: dict[str, nao_sole.Sole],
+                  chosen: str, key: jax.Array) -> dict[str, Group]:
+    """Every reading's DQN runs (`s.seeds` each), groups of readings that differ only in
+    the Hyper sharing one program; each reading's result is its group."""
+    config = DQNConfig()
+    chosen_readings = study_readings(s)
+
+    def run_group(first: NaoStudySettings, group: list[Reading], runner: Runner) -> list[Group]:
+        each = [readings.settings_for(s, r) for r in group]
+        labels = [r.name for r in group for _ in range(s.seeds)]
+        hypers = _stack([_hyper(config, e) for e in each for _ in range(s.seeds)])
+        paper = PAPER_READINGS[0].name
+        longer = dataclasses.replace(first, episodes=first.episodes * first.episode_factor,
+                                     max_steps=first.max_steps * first.episode_factor)
+        g = run_group_dqn(runner, _env_for(first, shapes, chosen), config, hypers, labels,
+                          key, longer, f"DQN ({group[0].name})",
+                          snapshot_label=paper if paper in labels else None)
+        return [g] * len(group)
+
+    return readings.run(chosen_readings, s, runner, run_group, TRACED)
+
+
 def run(s: NaoStudySettings, runner: Runner) -> dict[str, Any]:
     """Everything the figures and the JSON report need."""
-    config = DQNConfig()
-    k_paper, k_soles, k_var, k_adhoc = jax.random.split(jax.random.PRNGKey(s.seed), 4)
+    k_dqn, k_adhoc = jax.random.split(jax.random.PRNGKey(s.seed))
     falls = [soles.passive_fall(n, shape) for n, shape in soles.candidates().items()]
     chosen = soles.choose_sole(falls)
     runner.log(f"sole chosen by the rule: {chosen.name}")
+    shapes = {f.name: f.shape for f in falls}
     out: dict[str, Any] = {"settings": dataclasses.asdict(s), "passive": falls,
-                           "chosen_sole": chosen.name}
-    paper_rows = _stack([dqn.hyper(config, 1.0)] * s.seeds)
-    if rows := _main_rows(s):
-        labels = [name for name, _ in rows for _ in range(s.seeds)]
-        hypers = _stack([dqn.hyper(config, **v) for _, v in rows for _ in range(s.seeds)])
-        out["main"] = run_group(runner, envs.make("nao", sole=chosen.shape), config, hypers,
-                                labels, k_paper, s, f"DQN ({chosen.name})",
-                                snapshot_label="eps0=1.0" if "paper" in s.parts else None)
-    if "variants" in s.parts:
-        out["env_variants"] = {
-            name: run_group(runner, envs.make("nao", sole=chosen.shape, **over), config,
-                            paper_rows, [name] * s.seeds, k_var, s, f"DQN ({name})")
-            for name, over in ENV_VARIANTS.items()}
-    named = {f.name: f.shape for f in falls}
-    if "soles" in s.parts:
-        out["soles"] = {name: run_group(runner, envs.make("nao", sole=named[name]), config,
-                                        paper_rows, [name] * s.seeds, k_soles, s,
-                                        f"DQN ({name})")
-                        for name in OTHER_SOLES}
+                           "chosen_sole": chosen.name, "readings": study_readings(s)}
+    if out["readings"]:
+        out["by_reading"] = _dqn_readings(s, runner, shapes, chosen.name, k_dqn)
+        out["main"] = next(iter(out["by_reading"].values()))
     if "paper" in s.parts:
         out["adhoc"] = adhoc_traces(s, k_adhoc, chosen.shape)
         runner.log("ad-hoc scaling swept on each sole ...")
-        out["adhoc_sweep"] = {name: adhoc_sweep(s, k_adhoc, named[name])
+        out["adhoc_sweep"] = {name: adhoc_sweep(s, k_adhoc, shapes[name])
                               for name in (chosen.name,) + OTHER_SOLES}
     return out
