@@ -46,12 +46,14 @@ def fake_group(rng, labels, snapshots=False):
     runs = SimpleNamespace(
         episode_lengths=rng.integers(10, 200, (rows, EPISODES)),
         episodes_done=np.full(rows, EPISODES), env_steps=np.full(rows, 700),
+        updates=np.full(rows, 40),
         snapshot_steps=(500, 1000), snapshot_reached=np.ones((rows, K), bool))
     picked = sum(lab == "eps0=1.0" for lab in labels)
     return Group(env=SimpleNamespace(dt=0.086), labels=labels, runs=runs,
                  greedy=fake_trace(rng, (rows, STARTS)),
                  snapshots=fake_trace(rng, (picked, K, STARTS)) if snapshots else None,
-                 seconds=1.0, executions=fake_execution(rng, (rows, STARTS)))
+                 seconds=1.0, executions=fake_execution(rng, (rows, STARTS)),
+                 min_replay=np.full(rows, 300))
 
 
 @pytest.fixture(scope="module")
@@ -99,6 +101,8 @@ def test_summaries_are_the_numbers_they_claim(written):
     assert row["runs"] == 2
     assert row["time_balanced_mean_s"] == pytest.approx(lengths.mean(), abs=1e-3)
     assert row["longest_episode_s"] == pytest.approx(lengths.max(), abs=1e-2)
+    steps = np.cumsum(g.runs.episode_lengths[:2], axis=1)
+    assert row["warm_up_episodes_mean"] == pytest.approx((steps < 300).sum(1).mean())
     end = np.asarray(g.greedy.end_step[:2])
     assert row["greedy_time_balanced_s"] == pytest.approx(end.mean() * 0.086, abs=1e-3)
     valid = np.asarray(g.greedy.alive[:2]) > 0

@@ -67,6 +67,11 @@ def group_summary(group: Any, name: str) -> dict[str, Any]:
         "longest_episode_s": round(float(lengths.max()), 2),
         "env_steps": int(np.asarray(group.runs.env_steps)[rows].sum()),
     }
+    out["gradient_steps_mean"] = round(float(np.asarray(group.runs.updates)[rows].mean()), 1)
+    if group.min_replay is not None:  # episodes ended before the memory held the warm-up
+        steps = np.cumsum(np.asarray(group.runs.episode_lengths)[rows], axis=1)
+        warm = np.asarray(group.min_replay)[rows][:, None]
+        out["warm_up_episodes_mean"] = round(float((steps < warm).sum(1).mean()), 1)
     per_run = lengths.mean(1)
     half = 1.96 * per_run.std(ddof=1) / np.sqrt(len(per_run)) if len(per_run) > 1 else 0.0
     out["time_balanced_ci95_s"] = [round(float(per_run.mean() - half), 3),

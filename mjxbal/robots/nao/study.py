@@ -76,6 +76,7 @@ class Group:
     snapshots: Any | None     # greedy traces of the snapshot nets, (picked rows, K, starts, ...)
     seconds: float
     executions: Any = None    # execution.Execution of the final nets on the stand (rows, starts, T)
+    min_replay: Any = None    # each row's warm-up (transitions before the first gradient step)
 
 
 def _greedy(env: Env, config: DQNConfig, params: Any, key: jax.Array,
@@ -128,7 +129,7 @@ def run_group_dqn(runner: Runner, env: Env, config: DQNConfig, hypers: Any,
     runner.log(f"{name}: {s.eval_steps}-action executions on the stand ...")
     done = _executions(env, config, runs.target_params, k_eval, s)
     return Group(env=env, labels=labels, runs=runs, greedy=greedy, snapshots=snaps,
-                 seconds=seconds, executions=done)
+                 seconds=seconds, executions=done, min_replay=np.asarray(hypers.min_replay))
 
 
 def adhoc_traces(s: NaoStudySettings, key: jax.Array, sole: nao_sole.Sole) -> dict[str, Trace]:
