@@ -65,14 +65,29 @@ def substeps(model: mjx.Model, data: mjx.Data, n: int,
     that low-level feedback runs at the physics rate while agents act less often.
     `model_for(model, data)`, if given, is the model each step uses (a geometry that
     depends on the state, e.g. which arc of a two-arc sole is under the foot)."""
+    return substeps_watching(model, data, n, before_step, first_physics_step, model_for)[0]
 
-    def body(d, k):
+
+def substeps_watching(model: mjx.Model, data: mjx.Data, n: int,
+                      before_step: Callable[[mjx.Data, jax.Array], mjx.Data],
+                      first_physics_step: jax.Array,
+                      model_for: Callable[[mjx.Model, mjx.Data], mjx.Model] | None = None,
+                      watch: Callable[[mjx.Data], jax.Array] | None = None
+                      ) -> tuple[mjx.Data, jax.Array]:
+    """`substeps`, and whether `watch(data)` held after any of the physics steps (an
+    event shorter than a control period, e.g. a bounce, that the period's end would
+    miss)."""
+
+    def body(carry, k):
+        d, seen = carry
         d = before_step(d, first_physics_step + k)
         m = model if model_for is None else model_for(model, d)
-        return physics.step(m, d), None
+        d = physics.step(m, d)
+        return (d, seen | (False if watch is None else watch(d))), None
 
-    data, _ = jax.lax.scan(body, data, jnp.arange(n, dtype=jnp.int32))
-    return data
+    (data, seen), _ = jax.lax.scan(body, (data, jnp.zeros((), bool)),
+                                   jnp.arange(n, dtype=jnp.int32))
+    return data, seen
 
 
 def body_com_velocity(data: mjx.Data, body_rootid: jax.Array) -> jax.Array:

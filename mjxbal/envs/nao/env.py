@@ -34,6 +34,7 @@ ARM_JOINTS = ("left_shoulder_pitch", "right_shoulder_pitch")
 ARMS_DOWN = 1.5708  # rad: NAO shoulder pitch with the arms beside the torso
 ACTION_MODES = ("arm_steps", "shoulder_angle")
 POLES = ("front_pole", "back_pole")  # the stand's poles the head can fall against
+POLE_TOUCH = 5e-4  # m: a head this close to a pole touches it (a stiff bounce barely dents)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -76,11 +77,11 @@ def _load(shape: sole.Sole, pole_dampratio: float) -> mujoco.MjModel:
         _smooth_soles(spec, shape, peak_x)
         return spec.compile()
     if sole.is_two_arc(shape):
-        back = shape.radii()[0]
-        for side in ("left", "right"):  # the back arc, sized for the larger (bounding radius)
+        big = max(shape.radii())
+        for side in ("left", "right"):  # the larger arc: a consistent model, and the bound
             ball = spec.geom(f"{side}_sole_round")
-            ball.size = [max(shape.radii()), 0.0, 0.0]
-            ball.pos = [peak_x, 0.0, back - sole.SOLE_THICKNESS]
+            ball.size = [big, 0.0, 0.0]
+            ball.pos = [peak_x, 0.0, big - sole.SOLE_THICKNESS]
             flat = spec.geom(f"{side}_sole_flat")
             flat.contype, flat.conaffinity, flat.rgba = 0, 0, [0, 0, 0, 0]
         return spec.compile()
@@ -111,13 +112,15 @@ def _smooth_soles(spec: mujoco.MjSpec, shape: sole.Sole, peak_x: float) -> None:
 class TwoArcSole:
     """The two-arc sole's switch (see `sole`): the sphere of the back or front arc, each
     tangent to the floor under the peak when upright, chosen by the foot's pitch sign.
-    Used by the MJX step (`model_for`) and by native MuJoCo (`set_native`) alike."""
+    Used by the MJX step (`model_for`) and by native MuJoCo (`set_native`) alike. The
+    compiled model holds the larger arc, so that code stepping `env.model` directly (the
+    bench, the physics cross-checks) steps a consistent sole."""
 
     def __init__(self, m: mujoco.MjModel, shape: sole.Sole, peak_x: float):
         self.geoms = np.array([m.geom(f"{s}_sole_round").id for s in ("left", "right")])
         radii = np.array(shape.radii())  # back, front
-        # each foot bottom's origin in the body (`_load` put the back arc's centre there)
-        frame = m.geom_pos[self.geoms] - [peak_x, 0.0, radii[0] - sole.SOLE_THICKNESS]
+        # each foot bottom's origin in the body (`_load` put the larger arc's centre there)
+        frame = m.geom_pos[self.geoms] - [peak_x, 0.0, radii.max() - sole.SOLE_THICKNESS]
         self.size = np.stack([np.stack([[r, 0.0, 0.0]] * 2) for r in radii])  # (2, 2, 3)
         self.pos = np.stack([frame + [peak_x, 0.0, r - sole.SOLE_THICKNESS] for r in radii])
 
@@ -197,8 +200,13 @@ class NaoEnv(Env[PushTask]):
         return jnp.min(jnp.linalg.norm(head - self._poles_xy, axis=1)) - self._touch
 
     def pole_contact(self, data) -> jax.Array:
-        """True while the head touches a pole of the stand."""
-        return self.pole_gap(data) < 0
+        """True while the head touches a pole of the stand (within `POLE_TOUCH`)."""
+        return self.pole_gap(data) < POLE_TOUCH
+
+    def touched_pole(self, state: State) -> jax.Array:
+        """Whether the head touched a pole during the control period that led to
+        `state` (checked after every physics step: a bounce is shorter than a period)."""
+        return state.info["pole"]
 
     def default_task(self) -> PushTask:
         """No push: the paper's task."""
@@ -228,7 +236,8 @@ class NaoEnv(Env[PushTask]):
                                                                  maxval=1.0)
             data = self._tilted(data, pitch)
             obs = obs.at[0].set(pitch)
-        return Start(data=data, obs=obs, info={"target": jnp.asarray(ARMS_DOWN, jnp.float32)})
+        return Start(data=data, obs=obs, info={"target": jnp.asarray(ARMS_DOWN, jnp.float32),
+                                               "pole": jnp.zeros((), bool)})
 
     def _tilted(self, data, pitch: jax.Array):
         """The standing pose rolled by `pitch` on the sole's peak (about the contact
@@ -267,16 +276,16 @@ class NaoEnv(Env[PushTask]):
             d = d.replace(ctrl=ctrl)
             return apply_body_force(d, self.torso, push_force(task, k, self.sim_dt))
 
-        data = base.substeps(self.model, state.data, self.n_substeps, before,
-                             state.step * self.n_substeps,
-                             None if self.arcs is None else self.arcs.model_for)
+        data, touched = base.substeps_watching(
+            self.model, state.data, self.n_substeps, before, state.step * self.n_substeps,
+            None if self.arcs is None else self.arcs.model_for, self.pole_contact)
         obs = self.observe(data)
         c = self.config
         fell = jnp.abs(obs[0]) > c.fall_angle
         if c.poles_end:
-            fell = fell | self.pole_contact(data)
+            fell = fell | touched
         upright = jnp.abs(obs[0]) < c.upright_band
         reward = (-jnp.abs(obs[0]) - c.reward_gyro * jnp.abs(obs[1])
                   + jnp.where(upright, c.upright_bonus, 0.0))
         return Transition(data=data, obs=obs, failure=fell, reward=reward,
-                          info={"target": target.astype(jnp.float32)})
+                          info={"target": target.astype(jnp.float32), "pole": touched})

@@ -52,7 +52,7 @@ def execute(env: Env, policy: Policy, key: jax.Array, num_steps: int) -> Executi
         s, memory = carry
         action, memory = policy.act(memory, s.obs, jax.random.fold_in(key, t))
         s = env.step(s, action)
-        return (s, memory), (s.obs[0], s.obs[2], env.pole_contact(s.data))
+        return (s, memory), (s.obs[0], s.obs[2], env.touched_pole(s))
 
     _, (pitch, shoulder, pole) = jax.lax.scan(body, (start, policy.init(start.obs)),
                                               jnp.arange(num_steps, dtype=jnp.int32))

@@ -26,7 +26,7 @@ import numpy as np
 from mjxbal import envs
 from mjxbal.agents.adhoc import AdhocConfig
 from mjxbal.envs.nao import sole as nao_sole
-from mjxbal.envs.nao.env import ARMS_DOWN
+from mjxbal.envs.nao.env import ARMS_DOWN, POLE_TOUCH
 
 EXECUTION_S = 300 * AdhocConfig().period  # the paper's ad-hoc execution
 
@@ -65,7 +65,7 @@ def _first_fall(env, m: mujoco.MjModel, rate: float, seconds: float) -> tuple[fl
         pitch = float(np.arctan2(z[0], z[2]))
         head = d.geom_xpos[env._head][:2]
         gap = np.min(np.linalg.norm(head - env._poles_xy, axis=1)) - env._touch
-        if gap < 0 or abs(pitch) > env.config.fall_angle:
+        if gap < POLE_TOUCH or abs(pitch) > env.config.fall_angle:
             return (i + 1) * m.opt.timestep, int(np.sign(pitch))
     return float("inf"), 0
 
