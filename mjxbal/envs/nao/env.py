@@ -78,12 +78,18 @@ def _load(shape: sole.Sole, pole_dampratio: float) -> mujoco.MjModel:
         return spec.compile()
     if sole.is_two_arc(shape):
         big = max(shape.radii())
+        x, t = sole.profile(shape)  # drawn by the mesh (not collided), the spheres hidden
+        verts = np.concatenate([np.stack([x + peak_x, np.full_like(x, y), -t], axis=1)
+                                for y in (-sole.FOOT_WIDTH / 2, sole.FOOT_WIDTH / 2)])
+        for mesh in spec.meshes:
+            mesh.uservert = verts.ravel().tolist()
         for side in ("left", "right"):  # the larger arc: a consistent model, and the bound
             ball = spec.geom(f"{side}_sole_round")
             ball.size = [big, 0.0, 0.0]
             ball.pos = [peak_x, 0.0, big - sole.SOLE_THICKNESS]
+            ball.rgba = [0, 0, 0, 0]
             flat = spec.geom(f"{side}_sole_flat")
-            flat.contype, flat.conaffinity, flat.rgba = 0, 0, [0, 0, 0, 0]
+            flat.contype, flat.conaffinity = 0, 0
         return spec.compile()
     radius, centre, verts = sole.parts(peak_x, shape)
     for mesh in spec.meshes:
