@@ -31,6 +31,8 @@ def test_the_stages_in_turn_are_the_step(standing):
 
 def test_native_timers_cover_every_stage(ars_env):
     found = profile.native_stages(ars_env.mj_model, 5, ars_env.n_substeps)
-    assert set(found) == set(profile.STAGES) | {"step"}
+    assert set(found) == set(profile.STAGES) | {"step", "step_timed"}
     assert all(v > 0 for v in found.values()), found
-    assert sum(found[k] for k in profile.STAGES) < 3 * found["step"]
+    # the stages nest in the step, timed in the same run (a second, untimed run on a
+    # loaded machine is no yardstick); the timers' own overhead is counted in both
+    assert sum(found[k] for k in profile.STAGES) <= 1.05 * found["step_timed"]

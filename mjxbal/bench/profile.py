@@ -116,7 +116,8 @@ def _env_step(env: Env, batch: int, repeats: int) -> float:
 def native_stages(model: mujoco.MjModel, n_control: int, n_substeps: int) -> dict[str, float]:
     """Microseconds per step of each stage by MuJoCo's own timers, one world, one
     thread, under the speed bench's PD hold; "step" is the step timed without the
-    timers' callback (which costs a few microseconds per step itself)."""
+    timers' callback (which costs a few microseconds per step itself), "step_timed" the
+    step by the same timers as the stages (the stages nest inside it)."""
     from mjxbal.bench.native import pd_hold
 
     data = mujoco.MjData(model)
@@ -142,6 +143,7 @@ def native_stages(model: mujoco.MjModel, n_control: int, n_substeps: int) -> dic
     out = {name: sum(timer(t) for t in timers) / steps * 1e6
            for name, (_, timers) in STAGES.items()}
     out["step"] = plain / steps * 1e6
+    out["step_timed"] = timer("STEP") / steps * 1e6
     return out
 
 
