@@ -201,9 +201,10 @@ class NaoEnv(Env[PushTask]):
     def pole_gap(self, data) -> jax.Array:
         """How far (m) the head is from the nearer front/back pole of the stand; < 0 while
         it touches one. The poles are vertical capsules taller than the robot, so the
-        sphere-capsule distance is the horizontal one."""
+        sphere-capsule distance is the horizontal one. Takes MJX or native data."""
+        xp = np if isinstance(data, mujoco.MjData) else jnp  # native MuJoCo's data too
         head = data.geom_xpos[self._head][:2]
-        return jnp.min(jnp.linalg.norm(head - self._poles_xy, axis=1)) - self._touch
+        return xp.min(xp.linalg.norm(head - self._poles_xy, axis=1)) - self._touch
 
     def pole_contact(self, data) -> jax.Array:
         """True while the head touches a pole of the stand (within `POLE_TOUCH`)."""

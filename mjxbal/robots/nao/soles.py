@@ -26,7 +26,7 @@ import numpy as np
 from mjxbal import envs
 from mjxbal.agents.adhoc import AdhocConfig
 from mjxbal.envs.nao import sole as nao_sole
-from mjxbal.envs.nao.env import ARMS_DOWN, POLE_TOUCH
+from mjxbal.envs.nao.env import ARMS_DOWN
 
 EXECUTION_S = 300 * AdhocConfig().period  # the paper's ad-hoc execution
 
@@ -63,9 +63,7 @@ def _first_fall(env, m: mujoco.MjModel, rate: float, seconds: float) -> tuple[fl
         mujoco.mj_step(m, d)
         z = d.xmat[env.torso].reshape(3, 3)[:, 2]
         pitch = float(np.arctan2(z[0], z[2]))
-        head = d.geom_xpos[env._head][:2]
-        gap = np.min(np.linalg.norm(head - env._poles_xy, axis=1)) - env._touch
-        if gap < POLE_TOUCH or abs(pitch) > env.config.fall_angle:
+        if env.pole_contact(d) or abs(pitch) > env.config.fall_angle:
             return (i + 1) * m.opt.timestep, int(np.sign(pitch))
     return float("inf"), 0
 
