@@ -28,6 +28,13 @@ def chunked_vmap(fn: Callable[..., Any], chunk_size: int = DEFAULT_CHUNK) -> Cal
     """Like `jax.vmap(fn)` over the leading axis of every argument, computed
     `chunk_size` rows at a time. The batch is padded up to a whole number of chunks
     (see `pad_rows`) and the padding is dropped from the result."""
+    return chunked_batch(jax.vmap(fn), chunk_size)
+
+
+def chunked_batch(block: Callable[..., Any], chunk_size: int = DEFAULT_CHUNK
+                  ) -> Callable[..., Any]:
+    """`block`, a function of a batch (every argument with a leading row axis, rows
+    independent), computed `chunk_size` rows at a time (`lax.map` over the chunks)."""
     if chunk_size < 1:
         raise ValueError("chunk_size must be >= 1")
 
@@ -41,7 +48,7 @@ def chunked_vmap(fn: Callable[..., Any], chunk_size: int = DEFAULT_CHUNK) -> Cal
         def split(x):
             return x.reshape((n_chunks, size) + x.shape[1:])
 
-        out = jax.lax.map(lambda a: jax.vmap(fn)(*a), jax.tree.map(split, padded))
+        out = jax.lax.map(lambda a: block(*a), jax.tree.map(split, padded))
         return jax.tree.map(lambda y: y.reshape((n_chunks * size,) + y.shape[2:])[:n], out)
 
     return run
@@ -100,8 +107,14 @@ def sharded_vmap(fn: Callable[..., Any], chunk_size: int = DEFAULT_CHUNK,
     evenly over `devices` JAX devices (0: all) and each device's share computed by
     `chunked_vmap(fn, chunk_size)`. Use it inside `jax.jit`; the batch is padded to a
     multiple of the device count. With one device it is `chunked_vmap`."""
+    return sharded_batch(jax.vmap(fn), chunk_size, devices)
+
+
+def sharded_batch(block: Callable[..., Any], chunk_size: int = DEFAULT_CHUNK,
+                  devices: int = 0) -> Callable[..., Any]:
+    """`sharded_vmap` for `block`, a function of a batch of independent rows."""
     n_dev = _devices.resolve(devices)
-    per_device = chunked_vmap(fn, chunk_size)
+    per_device = chunked_batch(block, chunk_size)
     if n_dev == 1:
         return per_device
     from jax.sharding import PartitionSpec

@@ -28,11 +28,21 @@ class MCConfig:
     alpha_worse: float = 0.05
     epsilon_scale: float = 0.5
     epsilon_k: float = 0.25
+    # readings of the paper's action selection (1.0 = yes): decide again only when the
+    # discretised state changes (else every control step, the action held in between);
+    # compare epsilon with one random value per episode (else one per decision)
+    decide_on_change: float = 0.0
+    epsilon_per_episode: float = 0.0
 
 
 def epsilon(config: MCConfig, episode: jax.Array) -> jax.Array:
     """The exploration rate of episode `episode` (0-based): scale / (k n + 1)."""
     return config.epsilon_scale / (config.epsilon_k * episode.astype(jnp.float32) + 1.0)
+
+
+def explores(config: MCConfig, episode: jax.Array, key: jax.Array) -> jax.Array:
+    """Whether a random value falls below epsilon(episode): the epsilon-greedy coin."""
+    return jax.random.uniform(key) < epsilon(config, episode)
 
 
 def step_size(config: MCConfig, reward: jax.Array, previous_reward: jax.Array) -> jax.Array:
@@ -51,8 +61,19 @@ def update(q: jax.Array, cells: jax.Array, actions: jax.Array, returns: jax.Arra
            valid: jax.Array, alpha: jax.Array) -> jax.Array:
     """Q(s, a) += alpha (mean G - Q(s, a)) over the valid visits (all arguments (L,)):
     one step per distinct (s, a), its visits' returns averaged."""
-    flat = cells * q.shape[-1] + actions
+    rows = jnp.zeros(1, jnp.int32)
+    return update_rows(q[None], rows, cells[None], actions[None], returns[None], valid[None],
+                       jnp.asarray(alpha)[None])[0]
+
+
+def update_rows(tables: jax.Array, rows: jax.Array, cells: jax.Array, actions: jax.Array,
+                returns: jax.Array, valid: jax.Array, alpha: jax.Array) -> jax.Array:
+    """`update` of the tables `rows` (K,) of a stack of tables (B, S, A), each with its
+    visits (K, L) and step size (K,): a scatter into the stack, so that updating a few
+    runs of a large batch touches only their visited cells."""
+    flat = cells * tables.shape[-1] + actions
     weight = valid.astype(jnp.float32)
-    count = cell_counts(flat, weight)
-    delta = (returns - q[cells, actions]) * weight / jnp.maximum(count, 1.0)
-    return q.at[cells, actions].add(alpha * delta)
+    count = jax.vmap(cell_counts)(flat, weight)
+    at = (rows[:, None], cells, actions)
+    delta = (returns - tables[at]) * weight / jnp.maximum(count, 1.0)
+    return tables.at[at].add(alpha[:, None] * delta)
