@@ -9,9 +9,14 @@ driven elbow) on or off: action a gives motor 1 bit 0 and motor 2 bit 1, so acti
 is both off. Observations are [shoulder pitch, elbow pitch, their rates] (the paper's
 state). There is no gravity or friction compensation anywhere.
 
-The window is on the end effector's vertical velocity at arrival, in m/s: the paper
-calls it "the z-axis velocity of the end effector" twice and writes rad/s once, and a
-linear velocity of -4 m/s is what a 0.5 m arm swung down reaches here. The episode
+Two choices the paper leaves open are the task's, so that runs of both readings share
+one program: what the velocity window is on (`window_on`: the end effector's z velocity
+in m/s, which the paper names twice, or a motor's rate in rad/s, the unit it writes:
+the shoulder's or the belt-driven elbow motor's, signed negative in the strike's sense,
+since the paper's sign convention is not given and the strike turns both motors
+forwards here) and how the energy term of Table III is added (`energy_per_change`: the
+paper's eq. 2, -(V1 T1 + V2 T2) in W summed each time the discretised state changes on
+the paper's 12-bin grid, no dt; or the work integrated, power x dt, in J). The episode
 also ends, as a miss, when the end effector goes below the table (z < 0), which the
 real arm could not pass; the paper's 3000-step cap ends the rest.
 """
@@ -31,19 +36,27 @@ from mjxbal.envs.contract import Discrete, Env, Start, State, Transition
 
 UPPER_ARM, FOREARM = 0.223, 0.290   # m
 PITCH_AXIS_HEIGHT = 0.055           # m above the base: the shoulder link
-METRICS = ("table", "reached", "in_window", "arrival_velocity", "energy")
+METRICS = ("table", "reached", "in_window", "arrival_velocity", "ee_velocity", "energy",
+           "work", "state_changes")
+WINDOW_ON = ("end effector z (m/s)", "shoulder motor (rad/s)", "elbow motor (rad/s)")
 
 
 @struct.dataclass
 class HammerTask:
-    """The velocity window (m/s, end effector z at arrival) a strike must hit."""
+    """The velocity window a strike must hit at arrival, what it is on (an index into
+    WINDOW_ON) and how the energy term is added (1: per change of the discretised state,
+    the paper's eq. 2; 0: integrated work)."""
 
     window_low: jax.Array
     window_high: jax.Array
+    window_on: jax.Array
+    energy_per_change: jax.Array
 
     @classmethod
-    def make(cls, low: Any = -4.25, high: Any = -3.75) -> "HammerTask":
-        return cls(jnp.asarray(low, jnp.float32), jnp.asarray(high, jnp.float32))
+    def make(cls, low: Any = -4.25, high: Any = -3.75, window_on: Any = 0,
+             energy_per_change: Any = 1.0) -> "HammerTask":
+        return cls(jnp.asarray(low, jnp.float32), jnp.asarray(high, jnp.float32),
+                   jnp.asarray(window_on, jnp.int32), jnp.asarray(energy_per_change, jnp.float32))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -62,8 +75,9 @@ class ArmConfig:
     reward_in_window: float = 3000.0
     reward_outside_window: float = -10.0
     reward_missed: float = -3000.0
-    obs_low: tuple[float, ...] = (0.5, -1.0, -15.0, -15.0)   # the 12-bin grid's range
+    obs_low: tuple[float, ...] = (0.5, -1.0, -15.0, -15.0)   # the state grid's range
     obs_high: tuple[float, ...] = (3.5, 3.0, 15.0, 15.0)
+    bins: int = 12                    # the paper's bins per state variable
 
 
 def elbow_up_ik(x: float, z: float) -> tuple[float, float]:
@@ -118,7 +132,7 @@ class ArmEnv(Env[HammerTask]):
         """At rest at the start pose (nothing random: the robot is put there)."""
         del key, task
         data = self.standing
-        return Start(data=data, obs=jnp.concatenate([data.qpos[1:3], data.qvel[1:3]]))
+        return Start(data=data, obs=self._observe(data))
 
     def motor_torques(self, action: jax.Array) -> jax.Array:
         """(motor 1, motor 2) torques of a discrete action."""
@@ -131,25 +145,48 @@ class ArmEnv(Env[HammerTask]):
         ctrl = jnp.concatenate([torques, jnp.zeros(1)])
         data = base.substeps(self.model, state.data, self.n_substeps,
                              lambda d, k: d.replace(ctrl=ctrl), state.step * self.n_substeps)
-        qd = data.qvel
-        # the elbow motor turns with the forearm's absolute angle (belt from the shoulder)
-        power = qd[1] * torques[0] + (qd[1] + qd[2]) * torques[1]
-        energy = state.metrics["energy"] - power * self.dt
-        return self._score(state, data, energy, task)
+        obs = self._observe(data)
+        power = self.motor_rates(data.qvel) @ torques
+        changed = jnp.any(self.state_cell(obs) != self.state_cell(state.obs))
+        term = jnp.where(task.energy_per_change > 0, jnp.where(changed, power, 0.0),
+                         power * self.dt)
+        m = state.metrics
+        counts = {"energy": m["energy"] - term, "work": m["work"] - power * self.dt,
+                  "state_changes": m["state_changes"] + changed}
+        return self._score(state, data, obs, counts, task)
 
-    def _score(self, state: State, data: Any, energy: jax.Array, task: HammerTask) -> Transition:
+    def motor_rates(self, qvel: jax.Array) -> jax.Array:
+        """(motor 1, motor 2) rates: the elbow motor turns with the forearm's absolute
+        angle (the belt from the shoulder)."""
+        return jnp.stack([qvel[1], qvel[1] + qvel[2]])
+
+    def state_cell(self, obs: jax.Array) -> jax.Array:
+        """The cell of each state variable on the paper's grid (`bins` per variable)."""
+        c = self.config
+        low, high = jnp.asarray(c.obs_low), jnp.asarray(c.obs_high)
+        return jnp.clip(jnp.floor((obs - low) / (high - low) * c.bins), 0, c.bins - 1)
+
+    def _observe(self, data: Any) -> jax.Array:
+        return jnp.concatenate([data.qpos[1:3], data.qvel[1:3]])
+
+    def _score(self, state: State, data: Any, obs: jax.Array, counts: dict[str, jax.Array],
+               task: HammerTask) -> Transition:
         """The arrival test: the nail region reached (inside the window or not), the
         table touched or the step cap passed without it (a miss); Table III's rewards."""
         c = self.config
         pos = data.sensordata[self.ee_pos:self.ee_pos + 3]
         vz = data.sensordata[self.ee_vel + 2]
+        speed = jnp.stack([vz, -self.motor_rates(data.qvel)[0],
+                           -self.motor_rates(data.qvel)[1]])[task.window_on]
         reached = (jnp.hypot(pos[0] - c.target[0], pos[2] - c.target[1]) < c.target_radius)
         table = pos[2] < 0.0
         missed = (table & ~reached) | ((state.step + 1 >= self.max_steps) & ~reached)
-        in_window = reached & (vz >= task.window_low) & (vz <= task.window_high)
-        hit_reward = jnp.where(in_window, c.reward_in_window, c.reward_outside_window) + energy
+        in_window = reached & (speed >= task.window_low) & (speed <= task.window_high)
+        hit_reward = (jnp.where(in_window, c.reward_in_window, c.reward_outside_window)
+                      + counts["energy"])
         reward = jnp.where(reached, hit_reward, jnp.where(missed, c.reward_missed, 0.0))
         metrics = {"table": table & ~reached, "reached": reached, "in_window": in_window,
-                   "arrival_velocity": jnp.where(reached, vz, 0.0), "energy": energy}
-        return Transition(data=data, obs=jnp.concatenate([data.qpos[1:3], data.qvel[1:3]]),
-                          reward=reward, failure=missed, metrics=metrics, end=reached)
+                   "arrival_velocity": jnp.where(reached, speed, 0.0),
+                   "ee_velocity": jnp.where(reached, vz, 0.0), **counts}
+        return Transition(data=data, obs=obs, reward=reward, failure=missed, metrics=metrics,
+                          end=reached)
