@@ -129,6 +129,110 @@ def test_monte_carlo_learns_the_corridor():
     assert (np.asarray(carry.dropped) == 0).all()
 
 
+def _corridor_runs(n, seed=0):
+    from mjxbal.loops import mc
+
+    env, disc = Corridor(), Discretiser.make([-0.5], [4.5], 5)
+    start = jax.vmap(lambda k: mc.train_start(env, disc, k, (), max_episodes=60))
+    return env, disc, start(jax.random.split(jax.random.key(seed), n))
+
+
+def test_a_run_is_the_same_whatever_batch_it_is_trained_in():
+    """Six corridor runs as one batch (at most one table update per step there, so runs
+    wait their turn) and each alone: the same tables, episodes and learned-at."""
+    from mjxbal.loops import mc
+
+    env, disc, carry = _corridor_runs(6)
+    configs = jax.tree.map(lambda x: jnp.full(6, x), MCConfig())
+    batch = jax.jit(lambda c: mc.train_batch(env, disc, configs, c, jnp.zeros(6), 400, 60,
+                                             "success", streak=10))(carry)
+    one = jax.jit(lambda c: mc.train_segment(env, disc, MCConfig(), c, 0.0, 400, 60, "success",
+                                             streak=10))
+    for i in range(6):
+        alone = one(jax.tree.map(lambda x, i=i: x[i], carry))
+        np.testing.assert_array_equal(np.asarray(batch.q[i]), np.asarray(alone.q))
+        assert int(batch.learned_at[i]) == int(alone.learned_at)
+        np.testing.assert_array_equal(np.asarray(batch.episodes.length[i]),
+                                      np.asarray(alone.episodes.length))
+
+
+def test_deciding_on_change_holds_the_action_until_the_cell_changes():
+    from mjxbal.loops import mc
+
+    env, disc, carry = _corridor_runs(1)
+    c = jax.tree.map(lambda x: x[0], carry)
+    q = c.q.at[0, 0].set(5.0)  # greedy in cell 0: step left
+    moved = c.replace(q=q, held_action=jnp.int32(1), last_cell=jnp.int32(0),
+                      env_state=c.env_state.replace(step=jnp.int32(3)))
+    greedy = MCConfig(epsilon_scale=0.0)
+    k = jax.random.key(1)
+    _, held, decided, _ = mc._decide(disc, greedy.replace(decide_on_change=1.0), moved, k, k)
+    _, fresh, decided_each, _ = mc._decide(disc, greedy, moved, k, k)
+    assert (int(held), bool(decided)) == (1, False)
+    assert (int(fresh), bool(decided_each)) == (0, True)
+
+
+def test_epsilon_once_per_episode_is_one_coin_per_episode():
+    """At an episode's start the coin falls below epsilon(0) = 0.5 about half the time;
+    later in the episode the coin it drew decides: every action random, or every greedy."""
+    from mjxbal.loops import mc
+
+    env, disc, carry = _corridor_runs(1)
+    c = jax.tree.map(lambda x: x[0], carry).replace(q=carry.q[0].at[:, 0].set(5.0))
+    config = MCConfig(epsilon_per_episode=1.0)
+    keys = jax.random.split(jax.random.key(2), 4000)
+    coins = jax.vmap(lambda k: mc._decide(disc, config, c, k, k)[3])(keys)
+    assert abs(float(coins.mean()) - 0.5) < 0.04
+    later = c.replace(env_state=c.env_state.replace(step=jnp.int32(4)))
+    for coin, want_random in ((False, False), (True, True)):
+        acts = jax.vmap(lambda k, coin=coin: mc._decide(
+            disc, config, later.replace(explore_episode=jnp.asarray(coin)), k, k)[1])(keys)
+        share = float((acts != 0).mean())
+        assert (share > 0.3) if want_random else share == 0.0
+
+
+def test_energy_term_is_eq2_summed_per_state_change(arm_env):
+    """Fixed motor pattern: the paper's term is -(V1 T1 + V2 T2) summed at the steps where
+    the 12-bin state changed; the integrated reading is the same power times dt at every
+    step. Recomputed here from the states the env passed through."""
+    env = arm_env
+    actions = jnp.asarray([(k // 15) % 4 for k in range(60)], jnp.int32)
+    per_change = env.default_task()
+    integrated = per_change.replace(energy_per_change=jnp.float32(0.0))
+
+    def run(task):
+        def body(s, a):
+            n = env.step(s, a, task)
+            return n, (n.obs, n.data.qvel, n.metrics["energy"], n.metrics["work"])
+        return jax.lax.scan(body, env.reset(jax.random.PRNGKey(0), task), actions)[1]
+
+    obs, qvel, energy, work = jax.jit(run)(per_change)
+    _, _, energy_integrated, _ = jax.jit(run)(integrated)
+    torques = np.asarray(jax.vmap(env.motor_torques)(actions))
+    power = (np.asarray(jax.vmap(env.motor_rates)(qvel)) * torques).sum(1)
+    cells = np.asarray(jax.vmap(env.state_cell)(obs))
+    before = np.concatenate([np.asarray(env.state_cell(env.reset(jax.random.PRNGKey(0),
+                                                                 per_change).obs))[None],
+                             cells[:-1]])
+    changed = (cells != before).any(1)
+    assert 3 < changed.sum() < len(actions)  # the test means something: some, not all
+    np.testing.assert_allclose(energy, -np.cumsum(np.where(changed, power, 0.0)), rtol=1e-4,
+                               atol=1e-3)
+    np.testing.assert_allclose(energy_integrated, -np.cumsum(power) * env.dt, rtol=1e-4,
+                               atol=1e-5)
+    np.testing.assert_allclose(work, energy_integrated, rtol=1e-6)
+
+
+def test_censored_quantiles_count_never_learned_runs():
+    from mjxbal.robots.arm.report import censored_quantile
+
+    at = np.array([120, 40, -1, 80, -1, 300])
+    assert censored_quantile(at, 0.25) == 80.0     # 2nd of 6 sorted: 40, 80, 120, 300, inf, inf
+    assert censored_quantile(at, 0.5) == 120.0
+    assert censored_quantile(at, 0.75) is None     # fewer than 3/4 learned
+    assert censored_quantile(np.array([-1, -1]), 0.5) is None
+
+
 def test_arm_has_no_sweep_and_bad_experiment_input(python):
     r = subprocess.run([python, "-m", "mjxbal.sweep", "--robot", "arm"], capture_output=True,
                        text=True, timeout=60)
@@ -140,27 +244,38 @@ def test_arm_has_no_sweep_and_bad_experiment_input(python):
         assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
 
 
-@pytest.mark.slow  # ~100 s of compiling both parts; the pieces are tested above, and the
-# experiments command line end to end by the nao study's tiny run (test_nao_sweep.py)
-@pytest.mark.timeout(480)
+@pytest.mark.slow  # ~200 s: three hammering programs (the readings' control periods) and
+# the whiteboard; the pieces are tested above
+@pytest.mark.timeout(600)
 def test_tiny_arm_experiments_end_to_end(tmp_path, python):
-    """Both parts, tiny: hammering runs, demonstrations, the model's fit, the controllers."""
+    """Every part, tiny: hammering runs under every reading, demonstrations, the model's
+    fit, the controllers under each reference."""
     out = tmp_path / "arm"
-    r = subprocess.run([python, "-m", "mjxbal.experiments", "arm", "--seeds", "2", "--episodes",
-                        "20", "--train-steps", "4000", "--demos", "4", "--fit-steps", "20",
-                        "--out", str(out)], capture_output=True, text=True, timeout=450)
+    r = subprocess.run([python, "-m", "mjxbal.experiments", "arm", "--parts",
+                        "hammer,readings,whiteboard", "--seeds", "2", "--reading-seeds", "1",
+                        "--episodes", "20", "--train-steps", "4000", "--demos", "4",
+                        "--fit-steps", "20", "--out", str(out)], capture_output=True, text=True,
+                       timeout=570)
     assert r.returncode == 0, r.stderr[-3000:]
     payload = json.loads((out / "arm_study.json").read_text())
-    for row in payload["hammer"].values():
-        assert row["runs"] == 2 and row["paper_episodes"] in (110, 600)
+    by_reading = payload["hammer"]["readings"]
+    from mjxbal.robots.arm.study import READINGS
+    assert list(by_reading) == [x.name for x in READINGS]
+    for name, by_window in by_reading.items():
+        for row in by_window.values():
+            assert row["runs"] == (2 if name == "faithful" else 1)
+            assert row["paper_episodes"] in (110, 600)
+    table = (out / "arm_hammer_readings.md").read_text()
+    assert all(x.name in table for x in READINGS)
     for name in ("arm_hammer_learning.png", "arm_hammer_energy.png", "arm_hammer_strike.png",
-                 "arm_hammer_runs.csv", "arm_whiteboard.png"):
+                 "arm_hammer_survival.png", "arm_hammer_runs.csv", "arm_whiteboard.png"):
         assert (out / name).stat().st_size > 0
     board = payload["whiteboard"]
-    assert board["nonfinite"] == {"learned": 0.0, "posture": 0.0}
+    assert set(board["nonfinite"].values()) == {0.0} and "posture" in board["nonfinite"]
+    assert set(board["learned_over_posture"]) == set(board["reference_force_n"])
     assert set(board["model_error_over_state_std"]) >= {"normal_force", "yaw"}
     # the demonstrator presses the eraser on the board: a positive normal force
-    assert board["mean_normal_force_n"]["demonstrations"] > 1.0
+    assert board["demonstrations_mean_normal_force_n"] > 1.0
 
 
 def test_whiteboard_normal_force_reads_the_press():

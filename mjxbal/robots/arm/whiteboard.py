@@ -25,6 +25,7 @@ from mjxbal.runner.pieces import Runner
 
 REPLAN = 10          # command periods per re-plan: 30 ms at 3 ms (the paper's)
 FORCE = 9            # index of the normal force in x
+SETTLE_S = 0.5       # s left out of the means: the approach to the board
 SEARCH = gradient_control.GradientControl(step=0.02, iterations=20,
                                           u_min=jnp.array([-1.5, 0.0, -2.0, -2.0]),
                                           u_max=jnp.array([1.5, 2.8, 2.0, 2.0]))
@@ -86,6 +87,27 @@ def learned_controller(model: Any, x_ref: jax.Array, weight: jax.Array, u0: jax.
     return Policy(act=act, init=lambda obs: (dynamics.initial_carry(model), u0, jnp.int32(0)))
 
 
+def references(x: np.ndarray, settle: int) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """(x_ref, weight) of each reading of the paper's reference, from the demonstrations'
+    states `x` (demos, T, 10) after `settle` steps: the project's earlier force-only
+    target; the paper's full vector (a constant state 'chosen by referring to the sensor
+    value' of the demonstrations: their mean) under its unweighted J; the same with
+    each entry over its spread; and the full vector asking for the harder press."""
+    flat = x[:, settle:].reshape(-1, x.shape[-1])
+    mean, spread = flat.mean(0), flat.std(0) + 1e-6
+    hard = float(np.percentile(flat[:, FORCE], 90))
+    force_only = np.zeros_like(mean)
+    force_only[FORCE] = hard
+    one_hot = np.zeros_like(mean)
+    one_hot[FORCE] = 1.0
+    pressed = mean.copy()
+    pressed[FORCE] = hard
+    return {"force only, 90th percentile": (force_only, one_hot),
+            "full vector, demos' mean (paper's J)": (mean, np.ones_like(mean)),
+            "full vector, demos' mean, over spread": (mean, 1.0 / spread ** 2),
+            "full vector, force at 90th percentile": (pressed, np.ones_like(mean))}
+
+
 def run(s: Any, runner: Runner) -> dict[str, Any]:
     """Demonstrations, the fitted model and its errors, and the two controllers' force."""
     env = envs.make("arm_whiteboard")
@@ -96,18 +118,21 @@ def run(s: Any, runner: Runner) -> dict[str, Any]:
     config = dynamics.DynamicsConfig(steps=s.fit_steps, batch=16, window=100)
     runner.log(f"whiteboard: fitting the LSTM ({config.units} units, {config.steps} Adam steps)")
     model, losses = jax.jit(lambda a, b: dynamics.fit(config, a, b, k_fit))(x[held:], u[held:])
-    force = np.asarray(x[held:, :, FORCE])
-    x_ref = jnp.zeros(env.observation_size).at[FORCE].set(float(np.percentile(force, 90)))
-    weight = jnp.zeros(env.observation_size).at[FORCE].set(1.0)
+    refs = references(np.asarray(x[held:]), int(SETTLE_S / env.dt))
     u0 = jnp.asarray(np.asarray(u[held:]).reshape(-1, 4).mean(0))
     task = env.default_task()
-    runs = {"learned": learned_controller(model, x_ref, weight, u0),
-            "posture": posture_holding(env.config.height)}
-    traces = {name: jax.jit(lambda p=p: rollout(env, p, jax.random.PRNGKey(0), task,
-                                                env.max_steps, keep_steps=True))()
-              for name, p in runs.items()}
+
+    def strike(policy: Policy) -> Any:
+        return rollout(env, policy, jax.random.PRNGKey(0), task, env.max_steps, keep_steps=True)
+
+    ref_x, ref_w = (jnp.asarray(np.stack([r[i] for r in refs.values()])) for i in (0, 1))
+    learned = jax.jit(jax.vmap(lambda xr, w: strike(learned_controller(model, xr, w, u0))))(
+        ref_x, ref_w)
+    posture = jax.jit(lambda: strike(posture_holding(env.config.height)))()
+    traces = {name: jax.tree.map(lambda a, i=i: a[i], learned) for i, name in enumerate(refs)}
+    traces["posture"] = posture
     return {"losses": np.asarray(losses), "errors": model_errors(model, x[:held], u[:held]),
-            "x_ref_force": float(x_ref[FORCE]), "control_dt": env.dt,
-            "demo_force": np.asarray(x[:, :, FORCE]),
+            "references": {n: {"x_ref": r[0], "weight": r[1]} for n, r in refs.items()},
+            "control_dt": env.dt, "settle_s": SETTLE_S, "demo_force": np.asarray(x[:, :, FORCE]),
             "force": {n: np.asarray(t.obs[:, FORCE]) for n, t in traces.items()},
             "nonfinite": {n: float(t.nonfinite) for n, t in traces.items()}}
