@@ -66,6 +66,8 @@ def learned_summary(h: dict[str, Any], window: str, streak: int) -> dict[str, An
                                                     if ok.any() else None),
             "last_in_window_velocity_median": (round(float(np.median(v[ok])), 3)
                                                if ok.any() else None),
+            "last_strikes_velocity_median": round(float(np.median(v)), 3) if v.size else None,
+            "last_strikes_in_window_fraction": round(float(ok.mean()), 3) if v.size else None,
             "episodes_reached_target_fraction": round(float(
                 reached.sum() / max(h["episodes_done"][rows].sum(), 1)), 3),
             "state_changes_per_strike_median": (float(np.median(
@@ -169,6 +171,7 @@ def whiteboard_section(w: dict[str, Any], out_dir: str) -> dict[str, Any]:
     e = w["errors"]
     section = {
         "mean_normal_force_n": {n: round(v, 3) for n, v in mean_force.items()},
+        "normal_force_std_n": {n: round(float(f[settle:].std()), 3) for n, f in w["force"].items()},
         "demonstrations_mean_normal_force_n": round(float(w["demo_force"][:, settle:].mean()), 3),
         "learned_over_posture": {n: (round(v / posture, 2) if posture > 1e-6 else None)
                                  for n, v in mean_force.items() if n != "posture"},
@@ -225,7 +228,9 @@ def survival_figure(hammer: dict[str, dict[str, Any]], streak: int, out_dir: str
         ax.axvline(PAPER_EPISODES[window], color="k", ls=":", label="paper")
         ax.set(xlabel="episode the stable run starts", title=f"window {window}")
     axes[0].set_ylabel("runs not yet stable")
-    axes[-1].legend(fontsize=7, loc="upper right")
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=7, loc="lower center", ncol=5)
+    fig.subplots_adjust(bottom=0.28)
     fig.suptitle("arm hammering: survival of episodes-to-learned per reading "
                  "(never-learned runs censored at the budget)", fontsize=9)
     save_figure(fig, os.path.join(out_dir, "arm_hammer_survival.png"))

@@ -24,7 +24,7 @@ class ArmStudySettings:
     the whiteboard (demonstrations, the model's fit). Part `hammer` runs the reading
     the page names faithful; `readings` the others beside it (`study.READINGS`)."""
 
-    seeds: int = flag(64, "Monte Carlo runs per velocity window, the faithful reading",
+    seeds: int = flag(32, "Monte Carlo runs per velocity window, the faithful reading",
                       positive=True, maximum=RUNS_MAX)
     reading_seeds: int = flag(16, "runs per velocity window for each other reading",
                               positive=True, maximum=RUNS_MAX)
