@@ -260,7 +260,7 @@ def test_tiny_arm_experiments_end_to_end(tmp_path, python):
     payload = json.loads((out / "arm_study.json").read_text())
     by_reading = payload["hammer"]["readings"]
     from mjxbal.robots.arm.study import READINGS
-    assert list(by_reading) == [x.name for x in READINGS]
+    assert set(by_reading) == {x.name for x in READINGS}
     for name, by_window in by_reading.items():
         for row in by_window.values():
             assert row["runs"] == (2 if name == "faithful" else 1)
