@@ -5,7 +5,7 @@ import jax
 import numpy as np
 import pytest
 
-from mjxbal import physics
+from mjxbal import physics, robots
 from mjxbal.bench import profile
 
 
@@ -36,3 +36,11 @@ def test_native_timers_cover_every_stage(ars_env):
     # the stages nest in the step, timed in the same run (a second, untimed run on a
     # loaded machine is no yardstick); the timers' own overhead is counted in both
     assert sum(found[k] for k in profile.STAGES) <= 1.05 * found["step_timed"]
+
+
+@pytest.mark.parametrize("robot", [r for r in robots.names() if robots.get(r).has_bench])
+def test_every_robot_bench_loop_builds(robot):
+    """Each robot's bench loop imports and builds its env and loop (nothing compiled):
+    a renamed study constant once broke `bench --robot arm` with no test failing."""
+    train, env = robots.part(robot, "bench").training_loop(2, 1, 2, 1)
+    assert callable(train) and env.name.startswith(robot)

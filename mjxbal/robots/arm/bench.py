@@ -11,14 +11,13 @@ from mjxbal.agents import Discretiser
 from mjxbal.agents.montecarlo import MCConfig
 from mjxbal.batching import sharded_vmap
 from mjxbal.loops import mc
-from mjxbal.robots.arm.study import BINS
 
 
 def training_loop(batch: int, n_control: int, chunk: int, devices: int
                   ) -> tuple[Callable[[jax.Array], Any], Any]:
     """`batch` runs for `n_control` control steps, spread over the devices in chunks."""
     env = envs.make("arm")
-    disc = Discretiser.make(env.config.obs_low, env.config.obs_high, BINS)
+    disc = Discretiser.make(env.config.obs_low, env.config.obs_high, env.config.bins)
     task = env.default_task()
 
     def one(key):
