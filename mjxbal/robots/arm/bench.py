@@ -1,15 +1,16 @@
-"""The `arm` loop the bench times: Monte Carlo hammering runs, one env each, with their
-episode-end table updates."""
+"""The `arm` loop the bench times: Monte Carlo hammering runs under the faithful reading
+(a decision per state change), trained as the study trains them: one batch whose tables
+are updated only where an episode ended."""
 from __future__ import annotations
 
 from typing import Any, Callable
 
 import jax
+import jax.numpy as jnp
 
 from mjxbal import envs
 from mjxbal.agents import Discretiser
 from mjxbal.agents.montecarlo import MCConfig
-from mjxbal.batching import sharded_vmap
 from mjxbal.loops import mc
 
 
@@ -18,14 +19,15 @@ def training_loop(batch: int, n_control: int, chunk: int, devices: int
     """`batch` runs for `n_control` control steps, spread over the devices in chunks."""
     env = envs.make("arm")
     disc = Discretiser.make(env.config.obs_low, env.config.obs_high, env.config.bins)
-    task = env.default_task()
+    rows = lambda tree: jax.tree.map(lambda x: jnp.broadcast_to(x, (batch,) + jnp.shape(x)),  # noqa: E731
+                                     tree)
+    tasks, configs = rows(env.default_task()), rows(MCConfig(decide_on_change=1.0))
+    start = mc.group_start(env, disc, 10_000, chunk, devices)
+    segment = mc.group_segment(env, disc, n_control, 10_000, "in_window", chunk, devices)
 
-    def one(key):
-        carry = mc.train_start(env, disc, key, task, max_episodes=10_000)
-        carry = mc.train_segment(env, disc, MCConfig(), carry, task, n_control, 10_000,
-                                 "in_window")
+    def run(key: jax.Array) -> Any:
+        carry = segment(start(jax.random.split(key, batch), tasks), tasks, configs)
         # what the physics decided (a bare step counter would let XLA drop the physics)
-        return carry.q.sum() + carry.episodes_done
+        return carry.q.sum(axis=(1, 2)) + carry.episodes_done
 
-    runs = sharded_vmap(one, chunk, devices)
-    return (lambda key: runs(jax.random.split(key, batch))), env
+    return run, env
