@@ -58,7 +58,7 @@ class TrainCarry:
     held_action: jax.Array     # the last decision's action
     last_cell: jax.Array       # the state cell it was made in
     explore_episode: jax.Array  # this episode's coin (epsilon drawn once per episode)
-    decisions: jax.Array       # decisions made this episode: the clock returns discount by
+    decisions: jax.Array       # decisions made this episode: the clock returns are discounted by
     learned_at: jax.Array      # episodes when the streak first reached its length; -1: not yet
     visit_cells: jax.Array     # (VISITS,) ring of this episode's visits: state cell ...
     visit_actions: jax.Array   # ... action ...
