@@ -176,8 +176,7 @@ class ArmEnv(Env[HammerTask]):
         c = self.config
         pos = data.sensordata[self.ee_pos:self.ee_pos + 3]
         vz = data.sensordata[self.ee_vel + 2]
-        speed = jnp.stack([vz, -self.motor_rates(data.qvel)[0],
-                           -self.motor_rates(data.qvel)[1]])[task.window_on]
+        speed = jnp.concatenate([vz[None], -self.motor_rates(data.qvel)])[task.window_on]
         reached = (jnp.hypot(pos[0] - c.target[0], pos[2] - c.target[1]) < c.target_radius)
         table = pos[2] < 0.0
         missed = (table & ~reached) | ((state.step + 1 >= self.max_steps) & ~reached)
