@@ -25,13 +25,15 @@
   Contact (bitmasks keep every other pair out): the four corner spheres of each sole meet
   the floor, each inside a touch-sensor site (the FSRs), with the high friction of the
   paper's anti-slip coating (the hand's push on the board turns the robot about the
-  vertical, which the soles must hold); the sponge (a pad with four contact spheres
+  vertical, which the soles must hold: with MuJoCo's pyramidal cones and the default
+  friction impedance the soles crept round under a steady 1.5 N.m, about 48 degrees in
+  5 s; elliptic cones with impratio 10 hold it to about 1 degree); the sponge (a pad with four contact spheres
   on its face) meets the whiteboard, a mocap box whose pose the env sets per episode, inside a touch site (the
   true contact force the feet's estimate is judged against).
 -->
 <mujoco model="hoap2">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.004" iterations="4" ls_iterations="8" integrator="implicitfast">
+  <option timestep="0.004" iterations="12" ls_iterations="16" integrator="implicitfast" cone="elliptic" impratio="10">
     <flag eulerdamp="disable"/>
   </option>
 
@@ -41,7 +43,7 @@
     <motor ctrlrange="-9 9"/>
     <site rgba="1 0.2 0.2 0.3"/>
     <default class="fsr">
-      <geom type="sphere" size="0.005" contype="2" conaffinity="1" condim="3"
+      <geom type="sphere" size="0.005" contype="2" conaffinity="1" condim="3" solimp="0.99 0.999 0.001"
             friction="1.5 0.005 0.0001" mass="0" rgba="0.2 0.2 0.2 1"/>
       <site type="sphere" size="0.008"/>
     </default>
