@@ -90,6 +90,24 @@ def substeps_watching(model: mjx.Model, data: mjx.Data, n: int,
     return data, seen
 
 
+def substeps_mean(model: mjx.Model, data: mjx.Data, n: int,
+                  before_step: Callable[[mjx.Data, jax.Array], mjx.Data],
+                  first_physics_step: jax.Array, measure: Callable[[mjx.Data], jax.Array]
+                  ) -> tuple[mjx.Data, jax.Array]:
+    """`substeps`, and the mean of `measure(data)` after each of the physics steps (a
+    sensor read as its average over the control period, e.g. a contact force that
+    chatters from one physics step to the next)."""
+
+    def body(carry, k):
+        d, total = carry
+        d = physics.step(model, before_step(d, first_physics_step + k))
+        return (d, total + measure(d)), None
+
+    zero = jnp.zeros_like(measure(data))
+    (data, total), _ = jax.lax.scan(body, (data, zero), jnp.arange(n, dtype=jnp.int32))
+    return data, total / n
+
+
 def body_com_velocity(data: mjx.Data, body_rootid: jax.Array) -> jax.Array:
     """Linear velocity (nbody, 3) of each body's centre of mass, in the world frame.
 
