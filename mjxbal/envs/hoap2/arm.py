@@ -8,8 +8,8 @@
 - `reach`: differential inverse kinematics of the sponge (damped least squares on its
   3 x 4 Jacobian) toward a point, then a joint PD to the IK solution, joint speeds
   capped at the servos' 5 rad/s.
-- `hybrid`: the reproduction's hybrid position/force control: `reach` along the board,
-  a force along its normal.
+- `hybrid`: the reproduction's hybrid position/force control: `reach` along the board
+  (its torques' force along the board's normal taken out), a force along its normal.
 
 The board's frame (right-handed): origin on its face, axes u (along the face,
 horizontal, to the robot's right as it faces the board), v (up) and n (out of the face,
@@ -62,6 +62,17 @@ def board_pose(board: jax.Array) -> tuple[jax.Array, jax.Array]:
     centre = origin - axes[:, 2] * BOARD_HALF_THICKNESS
     half = board[3] / 2.0
     return centre, jnp.stack([jnp.cos(half), 0.0, 0.0, jnp.sin(half)])
+
+
+def board_from_touches(points: jax.Array) -> jax.Array:
+    """The board's pose (x, y, z, yaw) from three points (3, 3, world) the sponge touched
+    on its face: the first is the face's origin, the normal is that of their plane,
+    turned toward the robot (the world's origin side) and made horizontal (the board
+    stands upright)."""
+    normal = jnp.cross(points[1] - points[0], points[2] - points[0])
+    normal = normal * jnp.sign(jnp.dot(normal, -points[0]))
+    yaw = jnp.arctan2(-normal[1], -normal[0])
+    return jnp.concatenate([points[0], yaw[None]])
 
 
 def to_board(point: jax.Array, board: jax.Array) -> jax.Array:
@@ -124,9 +135,15 @@ def hybrid(model: Hoap2Model, data, gains: ArmGains, local: jax.Array,
     in_plane = error - jnp.dot(error, normal) * normal
     vel = axes @ local_vel
     tau = reach(model, data, gains, sponge + in_plane, vel - jnp.dot(vel, normal) * normal)
+    # the selection: the reach's torques keep only their force along the board's plane
+    # (and their null-space part); a joint PD would otherwise press or pull of its own
+    jac = model.arm_jacobian(data)
+    to_force = jnp.linalg.solve(jac @ jac.T + 1e-8 * jnp.eye(3), jac)   # (J^T)^+
+    along = to_force @ tau
+    tau = tau - jac.T @ (jnp.dot(along, normal) * normal)
     speed_n = jnp.dot(sponge_velocity(model, data), normal)
     force = -(press + gains.normal_damping * speed_n) * normal
-    return tau + model.arm_jacobian(data).T @ force
+    return tau + jac.T @ force
 
 
 def teacher_force(model: Hoap2Model, data, gains: ArmGains, target: jax.Array,

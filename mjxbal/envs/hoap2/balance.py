@@ -13,11 +13,12 @@ physics rate.
   the hips are driven to bend toward the lean (`hip_bend`), turning the trunk into the
   fall so that the reaction at the hips pushes the legs and CoM back.
 
-What is implemented is the behaviour the paper takes from the Reaction Null Space method
-[19, 20] and its ankle/hip transition [23], written as this joint-space rule, not the
-RNS computation itself: the reaction the feet must carry (the ZMP) decides how much of
-the disturbance goes to the ankles (moving the CoM) and how much to the hips (moving the
-trunk), and the switch between them is continuous in the ZMP.
+Two hip strategies share that switch: the joint-space rule above (the hips bent toward
+the lean), and the Reaction Null Space one (`rns`: the hips driven at the rate that
+carries the robot's angular momentum about the ankles in the upper body, so that the
+reaction on the feet is left alone). In both the reaction the feet must carry (the ZMP)
+decides how much of the disturbance goes to the ankles (moving the CoM) and how much to
+the hips (moving the trunk), and the switch between them is continuous in the ZMP.
 """
 from __future__ import annotations
 
@@ -27,6 +28,7 @@ import jax
 import jax.numpy as jnp
 
 from mjxbal.envs.hoap2.model import FOOT_HALF, HIP_HALF_WIDTH, SOLE_AHEAD, Hoap2Model
+from mjxbal.envs.hoap2.rns import reactionless_hip_rates
 
 GRAVITY = 9.81
 
@@ -44,6 +46,7 @@ class BalanceGains:
     hip_bend: float = 1.5         # rad of hip bend per rad of lean (and s of its rate) at w = 1
     switch_from: float = 0.45     # ZMP at this fraction of the way to the sole's edge: w = 0 ...
     switch_to: float = 0.85       # ... and w = 1 here
+    rns_damping: float = 0.5      # N·m·s/rad per hip joint toward the reactionless rate
 
 
 def smoothstep(x: jax.Array) -> jax.Array:
@@ -92,10 +95,15 @@ def hip_weight(model: Hoap2Model, data, gains: BalanceGains, hip: jax.Array) -> 
 
 
 def lower_body(model: Hoap2Model, data, gains: BalanceGains, hip: jax.Array,
-               lean_offset: jax.Array | None = None) -> tuple[jax.Array, jax.Array]:
+               lean_offset: jax.Array | None = None,
+               carried_moment: jax.Array | None = None,
+               rns: jax.Array | float = 0.0) -> tuple[jax.Array, jax.Array]:
     """Torques (nu,) for every actuator (the right arm's entries are the stance PD, for
     the caller to replace) and the hip weight w. `lean_offset` (2,: forward, leftward,
-    rad) moves the lean the ankles hold: the reproduction leans into the board so."""
+    rad) moves the lean the ankles hold: the reproduction leans into the board so;
+    `carried_moment` (2,, N·m about the ankles, forward and leftward) is the share of the
+    weight's moment the ankles leave to an external force (the board's reaction). `rns`
+    1 swaps the joint-space hip rule for the Reaction Null Space one (`rns`)."""
     q, qd = data.qpos[model.act_q], data.qvel[model.act_v]
     w = hip_weight(model, data, gains, hip)
     angle, rate, height = lean_error(model, data)
@@ -107,12 +115,15 @@ def lower_body(model: Hoap2Model, data, gains: BalanceGains, hip: jax.Array,
     # term (so the PD holds the lean at its reference), the PD makes the ankles compliant
     com, _ = model.com(data)
     weight = model.mass * GRAVITY * (com - ankle_mid(model, data))[:2] / 2.0
+    if carried_moment is not None:
+        weight = weight - carried_moment / 2.0
     push_back = weight + stiff * (angle + gains.lean_damping * rate)
     target = model.q_stance
-    bend = w * gains.hip_bend * (angle + gains.lean_damping * rate)
+    bend = (1.0 - rns) * w * gains.hip_bend * (angle + gains.lean_damping * rate)
+    trunk_rate = rns * w * reactionless_hip_rates(model, data)   # forward, leftward
     kp = jnp.full(q.shape, gains.joint_kp)
     ix = model.index
-    soft = gains.joint_kp * (1.0 - w * (1.0 - gains.hip_soft))
+    soft = gains.joint_kp * (1.0 - (1.0 - rns) * w * (1.0 - gains.hip_soft))
     for side in ("left", "right"):
         # a negative hip pitch turns the trunk forward over the thigh, a positive hip
         # roll turns it left
@@ -120,6 +131,10 @@ def lower_body(model: Hoap2Model, data, gains: BalanceGains, hip: jax.Array,
         target = target.at[ix[f"{side}_hip_roll"]].add(bend[1])
         kp = kp.at[ix[f"{side}_hip_pitch"]].set(soft).at[ix[f"{side}_hip_roll"]].set(soft)
     tau = kp * (target - q) - gains.joint_kd * qd
+    for side in ("left", "right"):
+        pitch, roll = ix[f"{side}_hip_pitch"], ix[f"{side}_hip_roll"]
+        tau = tau.at[pitch].add(gains.rns_damping * rns * (-trunk_rate[0] - qd[pitch]))
+        tau = tau.at[roll].add(gains.rns_damping * rns * (trunk_rate[1] - qd[roll]))
     for side in ("left", "right"):
         tau = tau.at[ix[f"{side}_ankle_pitch"]].set(push_back[0])
         tau = tau.at[ix[f"{side}_ankle_roll"]].set(-push_back[1])

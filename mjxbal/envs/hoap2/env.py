@@ -11,19 +11,21 @@ force acts on the hand, each a compiled program of its own:
   hand) pulls the sponge along `task.path` on the board while pressing it on with
   `task.force`; the arm runs the active compliance controller.
 - `Hoap2Reproduce` ("hoap2_reproduce"): hybrid position/force control of a learned
-  trajectory: along the board, inverse kinematics puts the sponge on `task.path`; along
-  its normal the arm presses with `task.force` plus ZMP feedback (the force that brings
-  the ZMP back to the soles' middle); the ankles lean the body so that it can carry the
-  force (the static lean for it: the ankle regulator). The force the hand exerts is then
-  estimated from the feet alone (`force_from_feet`) and compared with the board's true
-  contact force.
+  trajectory on the board as the robot estimates it (`task.estimate`, from touching
+  it): along the board the sponge follows `task.path`; along its normal the arm presses
+  the force the body's lean carries, corrected by feedback of the force estimated from
+  the feet; the ankles hold the lean for the reference's static part and leave the
+  force's moment to the weight (`reproduce`). The force estimated from the feet alone
+  (`force_from_feet`) is compared with the board's true contact force.
 
-In all three the lower body balances, and the action chooses how: `Discrete(2)`, 0 = the
-ankle strategy alone, 1 = ankle + hip (`balance`). Every control step (`dt`) the env
-reports obs = [sponge in the board's frame (u, v, n), the board's true normal force, the
-force estimated from the feet, the ZMP and the CoM relative to the ankles' midpoint (x, y
-each), the hip weight w, the forward and leftward lean]: the demonstration's record and
-the figures' traces.
+In all three the lower body balances, and the action chooses how: `Discrete(3)`, 0 = the
+ankle strategy alone, 1 = ankle + hip by the joint-space rule, 2 = ankle + hip by
+Reaction Null Space (`balance`, `rns`). Every control step (`dt`) the env
+reports obs = [sponge in the board's estimated frame (u, v, n), the board's true normal
+force and the force estimated from the feet (each averaged over the control period), the
+ZMP and the CoM relative to the ankles' midpoint (x, y each), the hip weight w, the
+forward and leftward lean, the force the lean is set to carry]: the demonstration's
+record and the figures' traces.
 """
 from __future__ import annotations
 
@@ -41,11 +43,12 @@ from mjxbal.envs.contract import Discrete, Env, Start, State, Transition, is_fin
 from mjxbal.envs.hoap2 import arm as hoap2_arm
 from mjxbal.envs.hoap2.arm import ArmGains
 from mjxbal.envs.hoap2.balance import GRAVITY, BalanceGains, ankle_mid, hip_weight, lean, lower_body
-from mjxbal.envs.hoap2.model import SOLE_AHEAD, Hoap2Model
+from mjxbal.envs.hoap2.model import Hoap2Model
+from mjxbal.envs.hoap2.reproduce import ForceControl, integrate, plan_lean, press
 from mjxbal.envs.push import PushTask, push_force
 
 OBS_NAMES = ("u", "v", "n", "force_true", "force_feet", "zmp_x", "zmp_y", "com_x", "com_y",
-             "hip_weight", "lean_fwd", "lean_left")
+             "hip_weight", "lean_fwd", "lean_left", "force_carried")
 FAR_BOARD = (5.0, 0.0, 0.3, 0.0)   # out of reach: no board
 
 
@@ -53,7 +56,10 @@ FAR_BOARD = (5.0, 0.0, 0.3, 0.0)   # out of reach: no board
 class Hoap2Task:
     """One episode: a push on the chest, a force on the hand growing at `pull` N/s (3,),
     the board's pose (x, y, z of its face's origin, yaw), and a path on it (P, 3: u, v,
-    n) with its normal force (P,) taking `duration` s."""
+    n) with its normal force (P,) taking `duration` s. `estimate` is the board's pose as
+    the robot knows it (from touching it; the true one when not given): the controllers
+    read it, the board is placed at `board`. `control` is the reproduction's force
+    controller."""
 
     push: PushTask
     pull: jax.Array
@@ -61,16 +67,21 @@ class Hoap2Task:
     path: jax.Array
     force: jax.Array
     duration: jax.Array
+    estimate: jax.Array
+    control: ForceControl
 
     @classmethod
     def make(cls, push: PushTask | None = None, pull: Any = (0.0, 0.0, 0.0),
              board: Any = FAR_BOARD, path: Any = None, force: Any = None,
-             duration: Any = 1.0) -> "Hoap2Task":
+             duration: Any = 1.0, estimate: Any = None,
+             control: ForceControl | None = None) -> "Hoap2Task":
         f = lambda x: jnp.asarray(x, jnp.float32)  # noqa: E731
         path = jnp.zeros((2, 3)) if path is None else path
         force = jnp.zeros(f(path).shape[0]) if force is None else force
         return cls(push=PushTask.make() if push is None else push, pull=f(pull),
-                   board=f(board), path=f(path), force=f(force), duration=f(duration))
+                   board=f(board), path=f(path), force=f(force), duration=f(duration),
+                   estimate=f(board if estimate is None else estimate),
+                   control=ForceControl.make() if control is None else control)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -79,7 +90,6 @@ class Hoap2Config:
     episode_time: float = 3.0
     max_steps: int | None = None      # control steps: overrides episode_time when given
     max_tilt: float = 1.0          # rad of pelvis tilt that counts as a fall
-    zmp_feedback: float = 1.0      # share of the ZMP-recentring force added, reproducing
     balance: BalanceGains = BalanceGains()
     arm: ArmGains = ArmGains()
 
@@ -91,7 +101,7 @@ class Hoap2Env(Env[Hoap2Task]):
 
     name = "hoap2"
     config_type = Hoap2Config
-    action_spec = Discrete(2)      # 0: ankle strategy alone, 1: ankle + hip
+    action_spec = Discrete(3)      # 0: ankle alone, 1: + hip (joint-space rule), 2: + hip (RNS)
     observation_size = len(OBS_NAMES)
     metric_names = ("peak_hip_weight",)
 
@@ -119,46 +129,77 @@ class Hoap2Env(Env[Hoap2Task]):
         height = jnp.maximum(r.sponge(data)[2], 0.05)
         return r.mass * GRAVITY * jnp.dot(com[:2] - p, _into(board)) / height
 
-    def observe(self, data, task: Hoap2Task, w: jax.Array) -> jax.Array:
+    def forces(self, data, task: Hoap2Task) -> jax.Array:
+        """The board's true normal force and the one estimated from the feet (2,), N."""
+        return jnp.stack([self.robot.board_contact_force(data),
+                          self.force_from_feet(data, task.estimate)])
+
+    def carried(self, data, task: Hoap2Task, t: jax.Array) -> jax.Array:
+        """The normal force (N) the body's lean is set to carry at time t (0: none)."""
+        return jnp.zeros(())
+
+    def observe(self, data, task: Hoap2Task, w: jax.Array, t: jax.Array,
+                forces: jax.Array | None = None) -> jax.Array:
+        """The observation (`OBS_NAMES`), the sponge in the board's frame as the robot
+        estimates it; `forces` are `forces` averaged over the control period (both
+        sensors chatter from one physics step to the next; the instant's readings when
+        not given)."""
         r = self.robot
+        forces = self.forces(data, task) if forces is None else forces
         mid = ankle_mid(r, data)
         com, _ = r.com(data)
         p, _ = r.zmp(data)
         angle, _, _ = lean(r, data)
-        return jnp.concatenate([hoap2_arm.to_board(r.sponge(data), task.board),
-                                jnp.stack([r.board_contact_force(data),
-                                           self.force_from_feet(data, task.board)]),
-                                p - mid[:2], com[:2] - mid[:2], w[None], angle])
+        return jnp.concatenate([hoap2_arm.to_board(r.sponge(data), task.estimate),
+                                forces, p - mid[:2], com[:2] - mid[:2], w[None], angle,
+                                self.carried(data, task, t)[None]])
 
     # ---- control ---------------------------------------------------------------
     def _press(self, task: Hoap2Task, t: jax.Array) -> jax.Array:
         return hoap2_arm.path_at(task.force[:, None], task.duration, t)[0][0]
 
-    def lean_offset(self, data, task: Hoap2Task, t: jax.Array) -> jax.Array | None:
-        """Where the ankles hold the lean, (2,) rad forward and leftward; None: the
-        stance's own."""
+    def lean_target(self, data, task: Hoap2Task, t: jax.Array
+                    ) -> tuple[jax.Array, jax.Array] | None:
+        """Where the ankles hold the lean, (2,) rad forward and leftward from the
+        stance's own, and the moment (2,) about the ankles they leave to the weight;
+        None: the stance's lean, the weight's whole moment carried."""
         return None
 
+    def initial_info(self) -> dict[str, jax.Array]:
+        """The env's private carry at an episode's start."""
+        return {}
+
+    def next_info(self, data, task: Hoap2Task, t: jax.Array, info: dict[str, jax.Array],
+                  feet_estimate: jax.Array) -> dict[str, jax.Array]:
+        """The private carry after one control period ending at time t, in which the
+        feet estimated the force `feet_estimate` on average."""
+        return info
+
     @abc.abstractmethod
-    def arm_torques(self, data, task: Hoap2Task, t: jax.Array) -> jax.Array:
+    def arm_torques(self, data, task: Hoap2Task, t: jax.Array,
+                    info: dict[str, jax.Array]) -> jax.Array:
         """The right arm's actuator torques."""
 
     @abc.abstractmethod
     def hand_force(self, data, task: Hoap2Task, t: jax.Array) -> jax.Array:
         """The external force (3,) on the hand, N, world frame."""
 
-    def _ctrl(self, data, task: Hoap2Task, hip: jax.Array, t: jax.Array) -> jax.Array:
+    def _ctrl(self, data, task: Hoap2Task, hip: jax.Array, t: jax.Array,
+              info: dict[str, jax.Array]) -> jax.Array:
         c, r = self.config, self.robot
-        tau, _ = lower_body(r, data, c.balance, hip, self.lean_offset(data, task, t))
-        tau = tau.at[r.arm_act].set(self.arm_torques(data, task, t))
+        target = self.lean_target(data, task, t)
+        offset, moment = (None, None) if target is None else target
+        on, rns = jnp.minimum(hip, 1.0), (hip > 1.5).astype(jnp.float32)
+        tau, _ = lower_body(r, data, c.balance, on, offset, moment, rns)
+        tau = tau.at[r.arm_act].set(self.arm_torques(data, task, t, info))
         return jnp.clip(tau, -9.0, 9.0)
 
-    def _before(self, task: Hoap2Task, hip: jax.Array):
+    def _before(self, task: Hoap2Task, hip: jax.Array, info: dict[str, jax.Array]):
         r = self.robot
 
         def before(d, k):
             t = k.astype(jnp.float32) * self.sim_dt
-            tau = self._ctrl(d, task, hip, t)
+            tau = self._ctrl(d, task, hip, t, info)
             xfrc = jnp.zeros_like(d.xfrc_applied)
             xfrc = xfrc.at[r.chest, :3].set(push_force(task.push, k, self.sim_dt))
             xfrc = xfrc.at[r.hand_body, :3].add(self.hand_force(d, task, t))
@@ -173,28 +214,36 @@ class Hoap2Env(Env[Hoap2Task]):
         m = self.robot.board_mocap
         data = self.standing.replace(mocap_pos=self.standing.mocap_pos.at[m].set(pos),
                                      mocap_quat=self.standing.mocap_quat.at[m].set(quat))
-        return Start(data=data, obs=self.observe(data, task, jnp.zeros(())))
+        return Start(data=data, obs=self.observe(data, task, jnp.zeros(()), jnp.zeros(())),
+                     info=self.initial_info())
 
     def step_env(self, state: State, action: jax.Array, task: Hoap2Task) -> Transition:
         """One control period of the controllers at the physics rate, the hip strategy
-        on where `action` is 1; a fall (a failure body at the floor or the pelvis tilted
-        past `max_tilt`) ends the episode."""
+        on where `action` is 1 (the joint-space rule) or 2 (Reaction Null Space); a fall
+        (a failure body at the floor or the pelvis tilted past `max_tilt`) ends the
+        episode."""
         hip = action.astype(jnp.float32)
-        data = base.substeps(self.model, state.data, self.n_substeps, self._before(task, hip),
-                             state.step * self.n_substeps)
+        data, forces = base.substeps_mean(self.model, state.data, self.n_substeps,
+                                          self._before(task, hip, state.info),
+                                          state.step * self.n_substeps,
+                                          lambda d: self.forces(d, task))
+        t = (state.step + 1).astype(jnp.float32) * self.dt
+        info = self.next_info(data, task, t, state.info, forces[1])
         r = self.robot
-        w = hip_weight(r, data, self.config.balance, hip)
+        w = hip_weight(r, data, self.config.balance, jnp.minimum(hip, 1.0))
         tilt = jnp.abs(base.tilt_angles(data.xmat[r.pelvis])).max()
         fell = (r.failure_gap(data) <= 0.0) | (tilt > self.config.max_tilt)
         peak = jnp.maximum(state.metrics["peak_hip_weight"], jnp.where(is_finite(data), w, 0.0))
-        return Transition(data=data, obs=self.observe(data, task, w), reward=1.0 - fell,
-                          failure=fell, metrics={"peak_hip_weight": peak})
+        return Transition(data=data, obs=self.observe(data, task, w, t, forces),
+                          reward=1.0 - fell,
+                          failure=fell, metrics={"peak_hip_weight": peak}, info=info)
 
 
 class Hoap2Stand(Hoap2Env):
     """Standing, the right arm held, pushed on the chest and/or pulled on the hand."""
 
-    def arm_torques(self, data, task: Hoap2Task, t: jax.Array) -> jax.Array:
+    def arm_torques(self, data, task: Hoap2Task, t: jax.Array,
+                    info: dict[str, jax.Array]) -> jax.Array:
         return hoap2_arm.hold(self.robot, data, self.config.arm)
 
     def hand_force(self, data, task: Hoap2Task, t: jax.Array) -> jax.Array:
@@ -206,7 +255,8 @@ class Hoap2Teach(Hoap2Env):
 
     name = "hoap2_teach"
 
-    def arm_torques(self, data, task: Hoap2Task, t: jax.Array) -> jax.Array:
+    def arm_torques(self, data, task: Hoap2Task, t: jax.Array,
+                    info: dict[str, jax.Array]) -> jax.Array:
         return hoap2_arm.compliant(self.robot, data, self.config.arm)
 
     def hand_force(self, data, task: Hoap2Task, t: jax.Array) -> jax.Array:
@@ -218,41 +268,56 @@ class Hoap2Teach(Hoap2Env):
 
 
 class Hoap2Reproduce(Hoap2Env):
-    """Reproduction by hybrid position/force control, the ankles leaning for the force."""
+    """Reproduction by hybrid position/force control (`reproduce`): the arm follows the
+    path along the board and presses along its normal, the ankles lean the body to carry
+    the force; every frame is the board as the robot estimates it (`task.estimate`)."""
 
     name = "hoap2_reproduce"
 
-    def lean_offset(self, data, task: Hoap2Task, t: jax.Array) -> jax.Array:
-        """The ankle regulator's static lean, at which the weight's moment about the
-        soles' middle balances the reference force at the hand's height."""
+    def _plan(self, data, task: Hoap2Task, t: jax.Array):
+        return plan_lean(self.robot, data, task.control, self._press(task, t),
+                         task.force.mean(), t, _into(task.estimate))
+
+    def lean_target(self, data, task: Hoap2Task, t: jax.Array
+                    ) -> tuple[jax.Array, jax.Array]:
+        """The ankle regulator: the planned lean (from the stance's) and the carried
+        force's moment, left to the weight."""
         r = self.robot
+        plan = self._plan(data, task, t)
         _, _, com_height = lean(r, data)
-        offset = self._press(task, t) * r.sponge(data)[2] / (r.mass * GRAVITY)
-        return jnp.stack([jnp.arctan2(offset, com_height), 0.0])
+        return jnp.arctan2(plan.com, com_height) - r.stance_lean, plan.moment
 
-    def hand_command(self, data, task: Hoap2Task, t: jax.Array) -> jax.Array:
-        """The normal force the arm presses with: the reference plus ZMP feedback (a ZMP
-        off the soles' middle toward the board asks for the force that would bring it
-        back, which keeps the lean balanced while the reference changes)."""
-        r = self.robot
-        p, _ = r.zmp(data)
-        into = _into(task.board)
-        mid = ankle_mid(r, data)[:2] + SOLE_AHEAD * into
-        error = jnp.dot(p - mid, into)
-        extra = self.config.zmp_feedback * r.mass * GRAVITY * error / r.sponge(data)[2]
-        return jnp.maximum(self._press(task, t) + extra, 0.0)
+    def initial_info(self) -> dict[str, jax.Array]:
+        return {"feet_error_integral": jnp.zeros(())}
 
-    def arm_torques(self, data, task: Hoap2Task, t: jax.Array) -> jax.Array:
+    def next_info(self, data, task: Hoap2Task, t: jax.Array, info: dict[str, jax.Array],
+                  feet_estimate: jax.Array) -> dict[str, jax.Array]:
+        plan = self._plan(data, task, t)
+        return {"feet_error_integral": integrate(info["feet_error_integral"], task.control,
+                                                 plan.carried, feet_estimate, self.dt)}
+
+    def hand_command(self, data, task: Hoap2Task, t: jax.Array,
+                     info: dict[str, jax.Array]) -> jax.Array:
+        """The normal force (N) the arm presses with (`reproduce.press`)."""
+        return press(self.robot, data, task.control, self._plan(data, task, t),
+                     info["feet_error_integral"], self.force_from_feet(data, task.estimate),
+                     _into(task.estimate))
+
+    def arm_torques(self, data, task: Hoap2Task, t: jax.Array,
+                    info: dict[str, jax.Array]) -> jax.Array:
         local, local_vel = hoap2_arm.path_at(task.path, task.duration, t)
         return hoap2_arm.hybrid(self.robot, data, self.config.arm, local, local_vel,
-                                self.hand_command(data, task, t), task.board)
+                                self.hand_command(data, task, t, info), task.estimate)
 
     def hand_force(self, data, task: Hoap2Task, t: jax.Array) -> jax.Array:
         return jnp.zeros(3)
+
+    def carried(self, data, task: Hoap2Task, t: jax.Array) -> jax.Array:
+        """The force (N) the planned lean carries at time t (the reference, capped)."""
+        return self._plan(data, task, t).carried
 
 
 def _into(board: jax.Array) -> jax.Array:
     """The horizontal unit vector (2,) from the robot into the board's face."""
     _, axes = hoap2_arm.board_frame(board)
     return -axes[:2, 2]
-

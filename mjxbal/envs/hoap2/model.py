@@ -59,6 +59,15 @@ def stance_lean(m: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
     return np.arctan2(rel[:2], rel[2])
 
 
+def _ancestor(m: mujoco.MjModel, a: int, b: int) -> bool:
+    """Whether body `a` is body `b` or above it in the tree."""
+    while b > 0:
+        if b == a:
+            return True
+        b = int(m.body_parentid[b])
+    return False
+
+
 class Hoap2Model:
     """Indices and constants of the loaded model, and the queries on an mjx.Data."""
 
@@ -91,6 +100,17 @@ class Hoap2Model:
         self.sponge_sensor = int(m.sensor_adr[m.sensor("sponge").id])
         self.feet = np.array([m.body(f"{s}_foot").id for s in SIDES])
         self.fail_bodies = np.array([m.body(b).id for b in FAILURE_POINTS])
+        # the Reaction Null Space hip strategy's two bodies: the robot, and its upper
+        # body (everything above the hip joints)
+        self.body_inertia = jnp.asarray(m.body_inertia, jnp.float32)
+        robot = m.body_rootid == self.pelvis
+        legs = np.zeros(m.nbody, bool)
+        for side in SIDES:
+            top = m.body(f"{side}_hip_yaw").id
+            legs |= np.array([_ancestor(m, top, b) for b in range(m.nbody)])
+        self.robot_mask = jnp.asarray(robot, jnp.float32)
+        self.upper_mask = jnp.asarray(robot & ~legs, jnp.float32)
+        self.hip_pitch_joints = np.array([m.joint(f"{s}_hip_pitch").id for s in SIDES])
         self.fail_radius = jnp.asarray(list(FAILURE_POINTS.values()), jnp.float32)
 
     def com(self, data) -> tuple[jax.Array, jax.Array]:
