@@ -1,7 +1,9 @@
 """`hoap2`: SPEC facts from the model, the sole force sensors in MJX against native
-MuJoCo, the board's frame, the demonstrations, balance (standing, pushes, and the
-largest steady pull held by the ankle strategy alone and with the hip), the force
-estimated from the feet, and the command lines."""
+MuJoCo, the board's frame and its pose from three touches, the demonstrations, balance
+(standing, pushes, and the largest steady pull held by the ankle strategy alone and with
+the hip), the Reaction Null Space quantities against native MuJoCo, the reproduction's
+lean plan and hybrid arm, the force estimated from the feet, a reproduction end to end,
+and the command lines."""
 import json
 import subprocess
 import sys
@@ -160,10 +162,140 @@ def test_tiny_experiment_and_sweep_run_end_to_end(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     payload = json.loads((tmp_path / "x" / "hoap2.json").read_text())
     assert len(payload["pulls"]["rows"]) == 2
+    assert {"ankle_n", "ankle_hip_n", "ankle_rns_n"} <= set(payload["pulls"]["rows"][0])
     assert (tmp_path / "x" / "pulls.png").exists()
     r = _cli("mjxbal.sweep", "--robot", "hoap2", "--directions", "2", "--resolution", "1",
              "--max-impulse", "2", "--horizon", "0.5", "--out", str(tmp_path / "s"),
              timeout=900)
     assert r.returncode == 0, r.stderr[-2000:]
     rows = json.loads((tmp_path / "s" / "sweep.json").read_text())["rows"]
-    assert len(rows) == 2 and {"ankle_impulse", "ankle_hip_impulse"} <= set(rows[0])
+    assert len(rows) == 2
+    assert {"ankle_impulse", "ankle_hip_impulse", "ankle_rns_impulse"} <= set(rows[0])
+
+
+def test_board_pose_from_three_touches_is_exact():
+    """Three points on a turned, moved board's face (at the sponge's offset) give back
+    its turn exactly, and its origin at the first touch."""
+    board = jnp.array([0.185, -0.08, 0.33, np.radians(15.0)])
+    points = jnp.stack([hoap2_arm.from_board(jnp.array(x), board)
+                        for x in [(0.0, 0.0, 0.005), (0.05, 0.0, 0.005), (0.0, 0.05, 0.005)]])
+    est = np.asarray(hoap2_arm.board_from_touches(points))
+    assert est[3] == pytest.approx(np.radians(15.0), abs=1e-5)
+    np.testing.assert_allclose(est[:3], np.asarray(points[0]), atol=1e-6)
+    flipped = np.asarray(hoap2_arm.board_from_touches(points[jnp.array([0, 2, 1])]))
+    assert flipped[3] == pytest.approx(est[3], abs=1e-5)   # the normal faces the robot
+
+
+def test_demonstrations_at_human_speed_peak_at_the_papers_0_4_m_per_s():
+    from mjxbal.robots.hoap2 import demos
+    for name in demos.NAMES:
+        pace = demos.pace_for(name, 0.4)
+        assert pace > 1.0                                  # the scripted ones are slower
+        assert demos.peak_speed(name, pace) == pytest.approx(0.4, rel=0.02)
+        _, force, duration = demos.path(name, pace)
+        np.testing.assert_array_equal(force, demos.path(name)[1])   # the same press
+
+
+@pytest.fixture(scope="module")
+def stance():
+    from mjxbal.envs import base
+    from mjxbal.envs.hoap2.model import Hoap2Model
+    r = Hoap2Model()
+    d = mujoco.MjData(r.mj_model)
+    d.qpos[:] = r.qpos_stance
+    mujoco.mj_forward(r.mj_model, d)
+    return r, base.put_data(r.mj_model, d)
+
+
+def test_lean_plan_puts_the_zmp_in_the_middle_and_caps_what_the_lean_cannot_carry(stance):
+    """m·g·(CoM - ZMP) = F·h: the planned CoM is F·h/(m·g) ahead of the soles' middle, or
+    at its bound; the force carried is what the body's lean of the moment carries with
+    the ZMP kept `zmp_margin` inside the heel."""
+    from mjxbal.envs.hoap2.balance import GRAVITY
+    from mjxbal.envs.hoap2.model import FOOT_HALF, SOLE_AHEAD
+    from mjxbal.envs.hoap2.reproduce import ForceControl, plan_lean
+    r, d = stance
+    into = jnp.array([1.0, 0.0])
+    weight, h = r.mass * GRAVITY, float(r.sponge(d)[2])
+    com_now = float(r.com(d)[0][0] - d.xpos[r.feet].mean(0)[0])
+    free = plan_lean(r, d, ForceControl.make(com_limit=1.0), jnp.float32(1.0),
+                     jnp.float32(15.0), jnp.float32(10.0), into)
+    assert float(free.com[0]) == pytest.approx(SOLE_AHEAD + 15.0 * h / weight, rel=1e-4)
+    assert float(free.carried) == pytest.approx(1.0)       # the stance's lean carries 1 N
+    assert float(free.zmp[0]) == pytest.approx(float(free.com[0]) - 1.0 * h / weight, rel=1e-4)
+    bounded = plan_lean(r, d, ForceControl.make(com_limit=-0.01, zmp_margin=0.01),
+                        jnp.float32(20.0), jnp.float32(15.0), jnp.float32(10.0), into)
+    assert float(bounded.com[0]) == pytest.approx(SOLE_AHEAD + FOOT_HALF[0] - 0.01, abs=1e-6)
+    cap = weight * (com_now - (SOLE_AHEAD - FOOT_HALF[0] + 0.01)) / h
+    assert float(bounded.carried) == pytest.approx(cap, rel=1e-3)
+    ramping = plan_lean(r, d, ForceControl.make(com_limit=1.0, ramp_s=1.5), jnp.float32(1.0),
+                        jnp.float32(15.0), jnp.float32(0.0), into)
+    assert float(ramping.com[0]) == pytest.approx(SOLE_AHEAD)   # not yet leaning
+
+
+def test_hybrid_arm_presses_only_what_it_is_told_along_the_normal(stance):
+    """The reach along the board exerts no force along the board's normal (the
+    selection of the hybrid control): with nothing to press, the torques' force on the
+    sponge lies in the board's plane, and a press of 5 N adds exactly 5 N along -n."""
+    from mjxbal.envs.hoap2.arm import ArmGains
+    r, d = stance
+    board = jnp.array([0.185, -0.13, 0.33, 0.3])
+    _, axes = hoap2_arm.board_frame(board)
+    local = hoap2_arm.to_board(r.sponge(d), board) + jnp.array([0.02, -0.01, 0.0])
+    jac = r.arm_jacobian(d)
+    force_of = lambda tau: jnp.linalg.solve(jac @ jac.T, jac @ tau)  # noqa: E731
+    none = force_of(hoap2_arm.hybrid(r, d, ArmGains(), local, jnp.zeros(3), 0.0, board))
+    five = force_of(hoap2_arm.hybrid(r, d, ArmGains(), local, jnp.zeros(3), 5.0, board))
+    assert float(jnp.linalg.norm(none)) > 1.0               # it does pull along the plane
+    assert abs(float(none @ axes[:, 2])) < 1e-3 * float(jnp.linalg.norm(none))
+    assert float((five - none) @ axes[:, 2]) == pytest.approx(-5.0, abs=1e-3)
+
+
+def test_angular_momentum_about_the_ankles_matches_native_mujoco(stance):
+    """The Reaction Null Space strategy's momentum: the robot's angular momentum about
+    the ankles equals native MuJoCo's subtree momentum moved there, at random rates."""
+    from mjxbal.envs import base
+    from mjxbal.envs.hoap2 import rns
+    r, _ = stance
+    m = r.mj_model
+    d = mujoco.MjData(m)
+    d.qpos[:] = r.qpos_stance
+    d.qvel[:] = np.random.default_rng(1).normal(0.0, 0.3, m.nv)
+    mujoco.mj_forward(m, d)
+    mujoco.mj_subtreeVel(m, d)
+    ankles = d.xpos[r.feet].mean(0)
+    mine = rns.momentum_about(r, base.put_data(m, d), jnp.asarray(ankles, jnp.float32))
+    c, v = d.subtree_com[r.pelvis], d.subtree_linvel[r.pelvis]
+    native = d.subtree_angmom[r.pelvis] + r.mass * np.cross(c - ankles, v)
+    np.testing.assert_allclose(np.asarray(mine), native, rtol=1e-4, atol=1e-6)
+    still = mujoco.MjData(m)
+    still.qpos[:] = r.qpos_stance
+    mujoco.mj_forward(m, still)
+    rates = rns.reactionless_hip_rates(r, base.put_data(m, still))
+    assert float(jnp.abs(rates).max()) < 1e-6            # nothing moving, nothing to carry
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)
+def test_spot_cleaning_is_reproduced_standing_with_the_reference_force():
+    """The faithful controller on the taught board, the spot demonstration as scripted:
+    it stands, the true force follows the reference after the first contact, and the
+    feet's estimate follows the true force."""
+    from mjxbal import envs
+    from mjxbal.envs.hoap2.env import OBS_NAMES, Hoap2Task
+    from mjxbal.loops.rollout import constant, rollout
+    from mjxbal.robots.hoap2 import demos, study
+    col = {n: i for i, n in enumerate(OBS_NAMES)}
+    path, force, duration = demos.path("spot")
+    env = envs.make("hoap2_reproduce", episode_time=6.0)
+    task = Hoap2Task.make(board=study.BOARD, path=path, force=force, duration=duration)
+    tr = jax.device_get(jax.jit(lambda t: rollout(env, constant(0), jax.random.PRNGKey(0), t,
+                                                  env.max_steps, keep_steps=True))(task))
+    assert tr.failed == 0
+    t = np.arange(tr.obs.shape[0]) * env.dt
+    ref = np.interp(t, np.linspace(0, duration, force.size), force)
+    steady = t > 2.0
+    true, feet = tr.obs[steady, col["force_true"]], tr.obs[steady, col["force_feet"]]
+    assert abs(np.mean(true - ref[steady])) < 1.0
+    assert np.sqrt(np.mean((true - ref[steady]) ** 2)) < 3.0
+    assert np.sqrt(np.mean((feet - true) ** 2)) < 2.0

@@ -23,27 +23,51 @@ def _triangle(x: np.ndarray) -> np.ndarray:
     return 2.0 * np.abs(2.0 * ((x + 0.25) % 1.0) - 1.0) - 1.0
 
 
-def path(name: str) -> tuple[np.ndarray, np.ndarray, float]:
+def path(name: str, pace: float = 1.0) -> tuple[np.ndarray, np.ndarray, float]:
     """(path (SAMPLES, 3) in the board's frame with n = 0, normal force (SAMPLES,) in N,
-    duration in s) of demonstration `name`."""
+    duration in s) of demonstration `name`, its motion `pace` times as fast (the same
+    shape gone over `pace` times as often; the force and the duration unchanged)."""
     duration = DURATION[name]
     t = np.linspace(0.0, duration, SAMPLES)
     w = 2 * np.pi / duration
-    if name == "large_smooth":
-        u, v = 0.06 * np.sin(5 * w * t), 0.035 * (np.cos(5 * w * t) - 1.0) + 0.02 * np.sin(w * t)
-        force = 15.0 + 4.0 * np.sin(3 * w * t)
-    elif name == "large":
-        u, v = 0.06 * np.sin(4 * w * t), 0.035 * np.sin(8 * w * t)
-        force = 15.0 + 5.0 * np.sin(2 * w * t)
-    elif name == "fast_sharp":
-        u = 0.05 * _triangle(t / 1.5)
-        v = 0.03 * np.sin(w * t)
-        force = 16.0 + 3.0 * np.cos(4 * w * t)
-    elif name == "spot":
-        u, v = 0.015 * np.sin(10 * w * t), 0.015 * (np.cos(10 * w * t) - 1.0)
-        force = 12.0 + 2.0 * np.sin(5 * w * t)
-    else:
-        raise ValueError(f"unknown demonstration {name!r}; known: {', '.join(NAMES)}")
+    u, v = _shape(name, pace * t, w)
+    force = _force(name, t, w)
     fade = np.where(t < FADE_S, 0.5 - 0.5 * np.cos(np.pi * t / FADE_S), 1.0)
     uv = np.stack([u, v], 1) * fade[:, None]
     return np.concatenate([uv, np.zeros((SAMPLES, 1))], 1), force * fade, duration
+
+
+def peak_speed(name: str, pace: float = 1.0) -> float:
+    """The intended path's peak hand speed (m/s) after the fade-in."""
+    p, _, duration = path(name, pace)
+    t = np.linspace(0.0, duration, SAMPLES)
+    speed = np.linalg.norm(np.gradient(p, t, axis=0), axis=1)
+    return float(speed[t > FADE_S].max())
+
+
+def pace_for(name: str, speed: float) -> float:
+    """The pace at which demonstration `name`'s intended path peaks at `speed` m/s (the
+    speed is proportional to the pace after the fade-in)."""
+    return speed / peak_speed(name)
+
+
+def _shape(name: str, t: np.ndarray, w: float) -> tuple[np.ndarray, np.ndarray]:
+    """The path's (u, v) at motion time t, m."""
+    if name == "large_smooth":
+        return (0.06 * np.sin(5 * w * t),
+                0.035 * (np.cos(5 * w * t) - 1.0) + 0.02 * np.sin(w * t))
+    if name == "large":
+        return 0.06 * np.sin(4 * w * t), 0.035 * np.sin(8 * w * t)
+    if name == "fast_sharp":
+        return 0.05 * _triangle(t / 1.5), 0.03 * np.sin(w * t)
+    if name == "spot":
+        return 0.015 * np.sin(10 * w * t), 0.015 * (np.cos(10 * w * t) - 1.0)
+    raise ValueError(f"unknown demonstration {name!r}; known: {', '.join(NAMES)}")
+
+
+def _force(name: str, t: np.ndarray, w: float) -> np.ndarray:
+    """The normal force the teacher presses with at time t, N."""
+    return {"large_smooth": lambda: 15.0 + 4.0 * np.sin(3 * w * t),
+            "large": lambda: 15.0 + 5.0 * np.sin(2 * w * t),
+            "fast_sharp": lambda: 16.0 + 3.0 * np.cos(4 * w * t),
+            "spot": lambda: 12.0 + 2.0 * np.sin(5 * w * t)}[name]()

@@ -2,7 +2,9 @@
 demonstrated against the learned and the reproduced trajectories (Fig. 4), the normal
 force (Fig. 8) and the force estimated from the feet against the true one (Fig. 9), the
 hand speed (Fig. 10), the ZMP path in the support polygon (Fig. 6b), and the largest
-pull held by the ankle strategy alone and with the hip; each file written atomically."""
+pull held by the ankle strategy alone and with the hip; and the readings x claims table
+of the reproduction controller (`study.READINGS`) on the taught and the moved, turned
+boards. Each file written atomically."""
 from __future__ import annotations
 
 import os
@@ -10,12 +12,17 @@ from typing import Any
 
 import numpy as np
 
+from mjxbal.envs.hoap2.arm import board_frame
 from mjxbal.envs.hoap2.env import OBS_NAMES
 from mjxbal.envs.hoap2.model import FOOT_HALF, HIP_HALF_WIDTH, SOLE_AHEAD
 from mjxbal.files import pyplot, save_figure, write_csv, write_json
 from mjxbal.robots.hoap2.demos import FADE_S, TITLES
+from mjxbal.runner import readings
+from mjxbal.runner.readings import Claim
 
 COL = {n: i for i, n in enumerate(OBS_NAMES)}
+CONTACT_S = 2.0   # the first contact (the reference's 1 s fade-in, the lean's 1.5 s ramp),
+                  # left out of the force's steady figures
 
 
 def _rms(x: np.ndarray) -> float:
@@ -38,7 +45,7 @@ def reproduced(r: dict[str, Any], i: int) -> dict[str, np.ndarray]:
                     for j in range(rep["obs"].shape[2])], 1)
     return {"t": t[keep], "x": obs[:, :3], "true": obs[:, COL["force_true"]],
             "feet": obs[:, COL["force_feet"]], "zmp": obs[:, [COL["zmp_x"], COL["zmp_y"]]],
-            "held_s": held}
+            "carried": obs[:, COL["force_carried"]], "held_s": held}
 
 
 def inside_support(zmp: np.ndarray) -> np.ndarray:
@@ -59,6 +66,8 @@ def demo_rows(r: dict[str, Any]) -> list[dict[str, Any]]:
         extent = float(np.ptp(rec[:, :2], axis=0).max())
         model_err = np.linalg.norm(le["position"][i][:, :2] - rec[:, :2], axis=1)
         rep_err = np.linalg.norm(rp["x"][:, :2] - le["position"][i][:k, :2], axis=1)
+        steady = rp["t"] > CONTACT_S
+        ref = le["force"][i][:k]
         rows.append({
             "demonstration": name, "duration_s": float(te["durations"][i]),
             "extent_m": round(extent, 4),
@@ -73,6 +82,12 @@ def demo_rows(r: dict[str, Any]) -> list[dict[str, Any]]:
             "reproduced_force_rms_n": round(_rms(rp["true"] - le["force"][i][:k]), 2),
             "feet_estimate_rms_n": round(_rms(rp["feet"] - rp["true"]), 2),
             "reproduced_force_mean_n": round(float(rp["true"].mean()), 2) if k else None,
+            "steady_force_error_mean_n": _rounded(np.mean, rp["true"][steady] - ref[steady]),
+            "steady_force_error_rms_n": _rounded(_rms, rp["true"][steady] - ref[steady]),
+            "steady_feet_estimate_rms_n": _rounded(_rms, rp["feet"][steady]
+                                                   - rp["true"][steady]),
+            "reference_capped_share": _rounded(np.mean, rp["carried"][steady]
+                                               < ref[steady] - 0.5, 3),
             # after the fade-in: the first second holds the snap from where the sponge
             # stood to the path's start
             "peak_speed_demo_mps": round(float(_speed(t, rec[:, :3])[moving].max()), 3),
@@ -82,6 +97,32 @@ def demo_rows(r: dict[str, Any]) -> list[dict[str, Any]]:
             "zmp_inside_share": round(float(inside_support(rp["zmp"]).mean()), 3) if k else None,
             "teaching_fell": bool(te["failed"][i] > 0),
             "teaching_peak_hip_weight": round(float(te["peak_hip_weight"][i]), 2)})
+    return rows
+
+
+def _rounded(f, x: np.ndarray, digits: int = 2) -> float | None:
+    return round(float(f(x)), digits) if np.size(x) else None
+
+
+def board_view(reading: dict[str, Any], board: str) -> dict[str, Any]:
+    """One reading's phases with its reproduction on `board`, shaped as `demo_rows`
+    reads them."""
+    return {"teaching": reading["teaching"], "learning": reading["learning"],
+            "reproduction": reading["boards"][board]}
+
+
+def touch_rows(touched: dict[str, Any]) -> list[dict[str, Any]]:
+    """Each board's pose estimated from the three touches against the true one: the turn
+    (deg) and the face's offset along its normal and the origin's along it (mm)."""
+    rows = []
+    for name, true, est in zip(touched["names"], touched["true"], touched["estimate"],
+                               strict=True):
+        origin, axes = (np.asarray(a) for a in board_frame(true))
+        off = axes.T @ (est[:3] - origin)
+        rows.append({"board": name, "yaw_true_deg": round(float(np.degrees(true[3])), 2),
+                     "yaw_error_deg": round(float(np.degrees(est[3] - true[3])), 2),
+                     "origin_along_face_mm": round(float(np.hypot(off[0], off[1]) * 1000), 1),
+                     "face_offset_mm": round(float(off[2] * 1000), 1)})
     return rows
 
 
@@ -100,22 +141,31 @@ def write_records(r: dict[str, Any], out_dir: str) -> None:
         write_csv(os.path.join(out_dir, f"record_{name}.csv"), rows)
 
 
-def trajectories_figure(r: dict[str, Any], out_dir: str) -> None:
-    """Fig. 4: demonstrated, learned (retrieved from the model) and reproduced paths."""
+def trajectories_figure(views: dict[str, dict[str, Any]], out_dir: str) -> None:
+    """Fig. 4: demonstrated, learned (retrieved from the model) and reproduced paths, a
+    row per board."""
+    names = next(iter(views.values()))["teaching"]["names"]
+    fig, grid = pyplot().subplots(len(views), len(names), figsize=(4 * len(names),
+                                                                   3.4 * len(views)),
+                                  squeeze=False)
+    for row, (board, r) in enumerate(views.items()):
+        _trajectory_row(r, grid[row], board)
+    grid[0, 0].legend(fontsize=7)
+    save_figure(fig, os.path.join(out_dir, "trajectories.png"))
+
+
+def _trajectory_row(r: dict[str, Any], axes: Any, board: str) -> None:
     te, le = r["teaching"], r["learning"]
-    fig, axes = pyplot().subplots(1, len(te["names"]), figsize=(4 * len(te["names"]), 3.6))
-    for i, (ax, name) in enumerate(zip(np.atleast_1d(axes), te["names"], strict=True)):
+    for i, (ax, name) in enumerate(zip(axes, te["names"], strict=True)):
         rec, rp = te["record"][i], reproduced(r, i)
         ax.plot(rec[:, 0], rec[:, 1], "k", lw=1.2, label="demonstrated")
         ax.plot(le["position"][i][:, 0], le["position"][i][:, 1], "r", lw=1, label="learned")
         ax.plot(rp["x"][:, 0], rp["x"][:, 1], "b", lw=0.8, alpha=0.8,
                 label=f"reproduced ({rp['held_s']:.1f} s)")
-        ax.set_title(TITLES[name], fontsize=9)
+        ax.set_title(f"{TITLES[name]}, {board} board", fontsize=9)
         ax.set_aspect("equal")
         ax.set_xlabel("u along the board, m")
-    np.atleast_1d(axes)[0].set_ylabel("v up the board, m")
-    np.atleast_1d(axes)[0].legend(fontsize=7)
-    save_figure(fig, os.path.join(out_dir, "trajectories.png"))
+    axes[0].set_ylabel("v up the board, m")
 
 
 def force_figure(r: dict[str, Any], out_dir: str, i: int = 0) -> None:
@@ -132,6 +182,7 @@ def force_figure(r: dict[str, Any], out_dir: str, i: int = 0) -> None:
     b.plot(rp["t"], rp["true"], "k", lw=0.8, label="reproduced: true contact force")
     b.plot(rp["t"], rp["feet"], "b", lw=0.8, label="estimated from the feet")
     b.plot(t, le["force"][i], "r", lw=0.8, label="reference (learned)")
+    b.plot(rp["t"], rp["carried"], "r:", lw=0.8, label="carried by the lean (capped)")
     b.set_ylabel("normal force, N")
     b.legend(fontsize=7)
     c.plot(t, _speed(t, rec[:, :3]), "k", lw=0.8, label="demonstrated")
@@ -161,44 +212,117 @@ def zmp_figure(r: dict[str, Any], out_dir: str) -> None:
     save_figure(fig, os.path.join(out_dir, "zmp.png"))
 
 
+PULL_LABELS = {"ankle": "ankle strategy", "ankle_hip": "ankle + hip (joint-space rule)",
+               "ankle_rns": "ankle + hip (Reaction Null Space)"}
+
+
 def pulls_section(r: dict[str, Any], out_dir: str) -> dict[str, Any]:
     """The largest steady pull on the hand held, per direction and strategy."""
     p = r["pulls"]
-    rows = [{"direction_deg": float(d), "ankle_n": round(float(a), 2),
-             "ankle_hip_n": round(float(h), 2), "ankle_fell": bool(fa > 0),
-             "ankle_hip_fell": bool(fh > 0), "peak_hip_weight": round(float(w), 2)}
-            for d, a, h, fa, fh, w in zip(p["direction_deg"], p["ankle"], p["ankle_hip"],
-                                          p["ankle_fell"], p["ankle_hip_fell"],
-                                          p["peak_hip_weight"], strict=True)]
+    names = p["strategies"]
+    rows = [{"direction_deg": float(d),
+             **{f"{n}_n": round(float(p[n][i]), 2) for n in names},
+             **{f"{n}_fell": bool(p[f"{n}_fell"][i] > 0) for n in names},
+             **{f"{n}_peak_hip_weight": round(float(p[f"{n}_peak_hip_weight"][i]), 2)
+                for n in names[1:]}}
+            for i, d in enumerate(p["direction_deg"])]
     write_csv(os.path.join(out_dir, "pulls.csv"), rows)
-    fig = pyplot().figure(figsize=(4.5, 4.5))
+    fig = pyplot().figure(figsize=(5.5, 4.8))
     ax = fig.add_subplot(projection="polar")
     th = np.radians(np.append(p["direction_deg"], p["direction_deg"][0]))
-    for key, label in (("ankle", "ankle strategy"), ("ankle_hip", "ankle + hip")):
-        ax.plot(th, np.append(p[key], p[key][0]), marker="o", label=label)
+    for n in names:
+        ax.plot(th, np.append(p[n], p[n][0]), marker="o", label=PULL_LABELS[n])
     ax.set_title("largest steady pull on the hand held, N", fontsize=9)
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     save_figure(fig, os.path.join(out_dir, "pulls.png"))
-    return {"rows": rows, "limit_n": p["limit"],
-            "ankle_mean_n": round(float(np.mean(p["ankle"])), 2),
-            "ankle_hip_mean_n": round(float(np.mean(p["ankle_hip"])), 2),
-            "directions_hip_better": int(np.sum(p["ankle_hip"] > p["ankle"])),
-            "directions_hip_worse": int(np.sum(p["ankle_hip"] < p["ankle"]))}
+    out = {"rows": rows, "limit_n": p["limit"]}
+    for n in names:
+        out[f"{n}_mean_n"] = round(float(np.mean(p[n])), 2)
+    for n in names[1:]:
+        out[f"directions_{n}_better"] = int(np.sum(p[n] > p["ankle"]))
+        out[f"directions_{n}_worse"] = int(np.sum(p[n] < p["ankle"]))
+    return out
+
+
+def _standing_rows(result: dict[str, Any], taught: bool) -> list[dict[str, Any]]:
+    return [d for b, rows in result.items() if (b == "taught") == taught for d in rows]
+
+
+def _standing(taught: bool):
+    def measure(result: dict[str, Any]) -> str:
+        rows = _standing_rows(result, taught)
+        return f"{sum(not d['reproduction_fell'] for d in rows)}/{len(rows)}"
+    return measure
+
+
+def _all(figure: str) -> bool:
+    done, total = figure.split("/")
+    return done == total
+
+
+def _stood(key: str, f, taught: bool = True):
+    """`f` over `key` of the reproductions that stood, on the taught board (or the
+    moved ones); None where none stood."""
+    def measure(result: dict[str, Any]) -> Any:
+        values = [d[key] for d in _standing_rows(result, taught)
+                  if not d["reproduction_fell"] and d[key] is not None]
+        return round(float(f(values)), 2) if values else None
+    return measure
+
+
+def _at_most(limit: float):
+    return lambda x: None if x is None else x <= limit
+
+
+REPRODUCTION_CLAIMS = (
+    Claim("reproduced standing, taught board", "all four (Fig. 4)", _standing(True), _all),
+    Claim("reproduced standing, boards moved 5 cm and turned 15 deg", "a new board's pose "
+          "(the surface's frame, three touches)", _standing(False), _all),
+    Claim("taught board: worst mean force error of those standing, N", "10-20 N, no "
+          "rescaling (Fig. 9)", _stood("steady_force_error_mean_n", lambda v: max(map(abs, v))),
+          _at_most(2.0)),
+    Claim("taught board: worst force rms of those standing, N", "the reference tracked",
+          _stood("steady_force_error_rms_n", max), _at_most(3.0)),
+    Claim("taught board: worst feet-estimate rms of those standing, N", "the force "
+          "estimated from the feet (Fig. 9)", _stood("steady_feet_estimate_rms_n", max),
+          _at_most(2.0)),
+    Claim("least share of time with the ZMP in the soles, any board", "inside the support "
+          "polygon (Fig. 6b)",
+          lambda r: min(d["zmp_inside_share"] for rows in r.values() for d in rows),
+          lambda x: x >= 1.0),
+)
+
+
+def readings_section(result: dict[str, Any], out_dir: str) -> dict[str, Any]:
+    """demonstrations.csv (every reading x board x demonstration), the readings x claims
+    table, touches.csv, and the faithful reading's figures."""
+    rd = result["teaching_readings"]
+    per: dict[str, dict[str, list]] = {}
+    rows = []
+    for name, reading in rd.items():
+        per[name] = {b: demo_rows(board_view(reading, b)) for b in reading["boards"]}
+        rows += [{"reading": name, "board": b, **d} for b, ds in per[name].items() for d in ds]
+    write_csv(os.path.join(out_dir, "demonstrations.csv"), rows)
+    table = readings.write(out_dir, result["readings"], REPRODUCTION_CLAIMS, per,
+                           stem="hoap2_readings")
+    first = next(iter(rd.values()))
+    write_csv(os.path.join(out_dir, "touches.csv"), touch_rows(first["touch"]))
+    views = {b: board_view(first, b) for b in first["boards"]}
+    write_records(views["taught"], out_dir)
+    trajectories_figure(views, out_dir)
+    force_figure(views["taught"], out_dir)
+    zmp_figure(views["taught"], out_dir)
+    return {"demonstrations": rows, "readings_table": table,
+            "touches": touch_rows(first["touch"])}
 
 
 def write(result: dict[str, Any], out_dir: str, timings: dict[str, float]) -> dict[str, Any]:
-    """demonstrations.csv, record_<name>.csv, trajectories/force_speed/zmp/pulls.png,
-    pulls.csv, hoap2.json."""
+    """demonstrations.csv, hoap2_readings.{md,csv,json}, touches.csv, record_<name>.csv,
+    trajectories/force_speed/zmp/pulls.png, pulls.csv, hoap2.json."""
     payload: dict[str, Any] = {"robot": "hoap2", "board": result["board"],
                                "settings": result["settings"]}
-    if "teaching" in result:
-        rows = demo_rows(result)
-        write_csv(os.path.join(out_dir, "demonstrations.csv"), rows)
-        write_records(result, out_dir)
-        trajectories_figure(result, out_dir)
-        force_figure(result, out_dir)
-        zmp_figure(result, out_dir)
-        payload["demonstrations"] = rows
+    if "teaching_readings" in result:
+        payload.update(readings_section(result, out_dir))
     if "pulls" in result:
         payload["pulls"] = pulls_section(result, out_dir)
     payload["timings"] = timings
@@ -207,19 +331,20 @@ def write(result: dict[str, Any], out_dir: str, timings: dict[str, float]) -> di
 
 
 def summary(payload: dict[str, Any]) -> str:
-    """The printed digest: one line per demonstration and one for the pulls."""
+    """The printed digest: one line per reading x board x demonstration, one for the
+    pulls."""
     lines = []
     for d in payload.get("demonstrations", []):
         lines.append(
-            f"{d['demonstration']:12s} model rms {d['model_rms_m'] * 1000:.1f} mm of "
-            f"{d['extent_m'] * 1000:.0f} mm, force {d['model_force_rms_n']} N; reproduction "
-            f"held {d['reproduction_held_s']} of {d['duration_s']:.0f} s, rms "
-            f"{d['reproduction_rms_m'] * 1000:.1f} mm, force rms {d['reproduced_force_rms_n']} N, "
-            f"feet estimate rms {d['feet_estimate_rms_n']} N; peak speed "
-            f"{d['peak_speed_demo_mps']} m/s")
+            f"{d['reading'][:22]:22s} {d['board'][:20]:20s} {d['demonstration']:12s} held "
+            f"{d['reproduction_held_s']:5.1f}/{d['duration_s']:.0f} s, force error mean "
+            f"{d['steady_force_error_mean_n']} rms {d['steady_force_error_rms_n']} N, feet "
+            f"{d['steady_feet_estimate_rms_n']} N, ZMP in {d['zmp_inside_share']}")
     if "pulls" in payload:
         p = payload["pulls"]
-        lines.append(f"pulls: ankle alone {p['ankle_mean_n']} N mean, ankle + hip "
-                     f"{p['ankle_hip_mean_n']} N; hip better in {p['directions_hip_better']} "
-                     f"directions, worse in {p['directions_hip_worse']}")
+        lines.append(f"pulls: ankle alone {p['ankle_mean_n']} N mean; joint-space hip rule "
+                     f"{p['ankle_hip_mean_n']} N (better in {p['directions_ankle_hip_better']}, "
+                     f"worse in {p['directions_ankle_hip_worse']} directions); RNS "
+                     f"{p['ankle_rns_mean_n']} N (better in {p['directions_ankle_rns_better']}, "
+                     f"worse in {p['directions_ankle_rns_worse']})")
     return "\n".join(lines)

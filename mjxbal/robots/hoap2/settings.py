@@ -7,7 +7,8 @@ from mjxbal.settings import GridSettings, device_problem, devices_flag, flag, me
 
 EPISODE_BYTES = 256 << 10  # one pull episode's state and trace, generously
 
-PARTS = ("teaching", "pulls")
+PARTS = ("teaching", "readings", "pulls")
+DEFAULT_PARTS = ("teaching", "pulls")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -26,9 +27,12 @@ class Hoap2SweepSettings(GridSettings):
 
 @dataclasses.dataclass(frozen=True)
 class Hoap2StudySettings:
-    """The paper's experiment: four demonstrations, the PD-attractor model of each, their
-    reproduction by hybrid position/force control; and the largest steady pull on the
-    hand held by the ankle strategy alone and with the hip strategy."""
+    """The paper's experiment: the board's pose from three touches, four demonstrations,
+    the PD-attractor model of each, their reproduction by hybrid position/force control
+    on the taught board and on moved, turned ones; and the largest steady pull on the
+    hand held by the ankle strategy alone and with the hip strategy. Part `teaching`
+    runs the reading the page names faithful, `readings` the others beside it
+    (`study.READINGS`)."""
 
     components: int = flag(50, "PD attractors per model (the paper's K)", positive=True,
                            maximum=1000)
@@ -37,16 +41,25 @@ class Hoap2StudySettings:
     pull_rate: float = flag(2.0, "N/s the steady pull on the hand grows at", positive=True,
                              maximum=1000.0)
     directions: int = flag(8, "pull directions, evenly spaced", positive=True, maximum=360)
-    parts: tuple[str, ...] = flag(PARTS, "what to run", choices=PARTS)
+    parts: tuple[str, ...] = flag(DEFAULT_PARTS, "what to run", choices=PARTS)
     seed: int = seed_flag()
     devices: int = devices_flag()
     chunk: int = 16             # episodes per vmapped chunk on each device
     max_pull_time: float = 15.0  # s a pull grows for before the run stops
+    # What a reading (`study.READINGS`) may change; the defaults are the faithful reading
+    # (`envs.hoap2.reproduce` says what each does).
+    force_kp: float = 2.0       # N of press per N the feet's estimate is short
+    force_ki: float = 4.0       # 1/s, its integral
+    zmp_feedback: float = 0.0   # the ZMP-recentring share (the loop built before)
+    carry: float = 1.0          # 1: the ankles leave the force's moment to the lean
+    com_limit: float = -0.01    # m the CoM may lean past the toes (negative: inside the soles)
+    zmp_margin: float = 0.01    # m the ZMP is kept inside the heel and the toe
+    demo_speed: float = 0.0     # m/s peak of the demonstrations (0: as scripted, slower)
 
     def extra_problems(self) -> list[str]:
         out = [device_problem(self.devices),
-               memory_problem(2 * self.directions * EPISODE_BYTES, f"{self.directions} pull "
-                              "directions, ankle and ankle + hip")]
+               memory_problem(3 * self.directions * EPISODE_BYTES, f"{self.directions} pull "
+                              "directions, three balance strategies")]
         return [p for p in out if p]
 
     def resolved(self) -> "Hoap2StudySettings":

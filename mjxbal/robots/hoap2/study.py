@@ -1,16 +1,23 @@
-"""The `hoap2` study (SPEC section 5): the paper's three phases and its balance claim.
+"""The `hoap2` study (SPEC section 5): the paper's three phases and its balance claim,
+each ambiguous reading of the reproduction controller measured side by side.
 
-1. Teaching: four demonstrations (`demos`), the teacher's force on the hand pulling the
-   sponge along a path on the board while pressing, the arm compliant, the lower body
-   balancing (ankle + hip); each recorded as the sponge's position and the board's
-   normal force in the board's frame, resampled to `samples` points.
+0. The board's pose: the hand touches three marks on each board (the teacher guiding
+   it), and the pose is computed from the three points (`arm.board_from_touches`); every
+   controller and every record then uses that estimate, the board stands where it is.
+1. Teaching: four demonstrations (`demos`) on the taught board, the teacher's force on
+   the hand pulling the sponge along a path while pressing, the arm compliant, the lower
+   body balancing (ankle + hip); each recorded as the sponge's position and the board's
+   normal force in the board's (estimated) frame, resampled to `samples` points.
 2. Learning: a mixture of K PD attractors per demonstration for the position (3-D) and
    for the force (1-D), and the trajectory each model retrieves.
-3. Reproduction: each retrieved trajectory run by hybrid position/force control; the
-   force the hand exerts is estimated from the feet and compared with the true one.
+3. Reproduction: each retrieved trajectory run by hybrid position/force control
+   (`envs.hoap2.reproduce`) on the taught board and on boards moved and turned
+   (`BOARDS`); the force the hand exerts is estimated from the feet.
 
-And the pulls: a steady force on the hand growing at `pull_rate` N/s in each of
-`directions`, ankle strategy alone against ankle + hip, until the robot falls.
+A reading (`READINGS`) changes the force controller or the demonstrations' speed; every
+field it changes is an array of the tasks, so all readings run as rows of the same
+programs. And the pulls: a steady force on the hand growing at `pull_rate` N/s in each
+of `directions`, ankle strategy alone against ankle + hip, until the robot falls.
 Every simulation is a vmapped MJX rollout in checkpointed blocks.
 """
 from __future__ import annotations
@@ -26,14 +33,52 @@ from mjxbal import envs
 from mjxbal.agents import pd_mixture
 from mjxbal.agents.pd_mixture import PDMixtureConfig
 from mjxbal.batching import sharded_vmap
+from mjxbal.envs.hoap2 import arm as hoap2_arm
 from mjxbal.envs.hoap2.env import Hoap2Env, Hoap2Task
+from mjxbal.envs.hoap2.reproduce import ForceControl
 from mjxbal.loops.rollout import constant, rollout
 from mjxbal.robots.hoap2 import demos
 from mjxbal.robots.hoap2.settings import Hoap2StudySettings
+from mjxbal.runner import readings
 from mjxbal.runner.pieces import Runner
+from mjxbal.runner.readings import Reading
 
 BOARD = (0.185, -0.13, 0.33, 0.0)   # the board's face, 7 mm ahead of the sponge in the stance
+# the taught board, and the same board moved 5 cm along its face (toward the body's
+# middle) and turned 15 degrees about the vertical, either way
+BOARDS = {"taught": BOARD,
+          "moved 5 cm, turned +15 deg": (0.185, -0.08, 0.33, float(np.radians(15.0))),
+          "moved 5 cm, turned -15 deg": (0.185, -0.08, 0.33, float(np.radians(-15.0)))}
+TOUCH_MARKS = ((0.0, 0.0), (0.05, 0.0), (0.0, 0.05))  # (u, v) on the face, m: origin first
+TOUCH_HOLD_S = 1.5                  # the hand is held on each mark this long ...
+TOUCH_READ_S = 1.2                  # ... and its position read this far into the hold
+TOUCH_PRESS = 10.0                  # N the teacher presses each touch with
 SETTLE_S = 0.5                      # recorded after the longest demonstration ends
+
+FAITHFUL = Reading("faithful", {}, "Fig. 7 as the text gives it: a feedback loop driving the "
+                   "feet's force estimate to the reference (P + I), the ankle regulator "
+                   "leaving the static force to the lean, the lean bounded inside the "
+                   "support polygon (CoM 1 cm inside the toes, ZMP 1 cm inside heel and toe)")
+OTHER_READINGS = (
+    Reading("ZMP margin 2 cm", {"zmp_margin": 0.02}, "the margin is the paper's open "
+            "choice: 2 cm instead of 1 cm (less force carried, more room to sway)"),
+    Reading("leaning onto the board", {"com_limit": 1.0}, "Fig. 1(d-e) read as leaning on "
+            "the board: only the ZMP bounded, the CoM may pass the toes"),
+    Reading("no force feedback", {"force_kp": 0.0, "force_ki": 0.0}, "the arm presses the "
+            "reference open loop; the feet's estimate only reported"),
+    Reading("ZMP recentring loop", {"force_kp": 0.0, "force_ki": 0.0, "zmp_feedback": 1.0},
+            "the loop built before: the press corrected toward the ZMP at the soles' middle"),
+    Reading("ankles carry the weight", {"carry": 0.0}, "the regulator built before: the "
+            "ankles carry the weight's whole moment, so the lean makes no push"),
+    Reading("as built before", {"force_kp": 0.0, "force_ki": 0.0, "zmp_feedback": 1.0,
+                                "carry": 0.0, "com_limit": 1.0},
+            "the earlier loop, regulator and unbounded lean together (on today's arm and "
+            "soles)"),
+    Reading("human speed", {"demo_speed": 0.4}, "the demonstrations at the paper's 0.4 m/s "
+            "peak hand speed (Fig. 10), the faithful controller"),
+)
+TRACED = frozenset({"force_kp", "force_ki", "zmp_feedback", "carry", "com_limit",
+                    "zmp_margin", "demo_speed"})
 
 
 def episodes(runner: Runner, name: str, env: Hoap2Env, tasks: Hoap2Task, hips: np.ndarray,
@@ -52,15 +97,6 @@ def episodes(runner: Runner, name: str, env: Hoap2Env, tasks: Hoap2Task, hips: n
                          max(chunk, 1) * 4, env.max_steps)
 
 
-def stack_tasks(paths: np.ndarray, forces: np.ndarray, durations: np.ndarray) -> Hoap2Task:
-    """A batch of board tasks (one per path) with the study's board."""
-    n = paths.shape[0]
-    return jax.vmap(lambda p, f, d: Hoap2Task.make(board=BOARD, path=p, force=f,
-                                                   duration=d))(
-        jnp.asarray(paths, jnp.float32), jnp.asarray(forces, jnp.float32),
-        jnp.asarray(durations, jnp.float32).reshape(n))
-
-
 def resample(obs: np.ndarray, dt: float, duration: float, samples: int
              ) -> tuple[np.ndarray, np.ndarray]:
     """Times (samples,) over [0, duration] and the observations (samples, obs) there
@@ -70,18 +106,79 @@ def resample(obs: np.ndarray, dt: float, duration: float, samples: int
     return t, np.stack([np.interp(t, steps, obs[:, j]) for j in range(obs.shape[1])], 1)
 
 
-def teach(s: Hoap2StudySettings, runner: Runner) -> dict[str, Any]:
-    """The four demonstrations, simulated and recorded."""
-    intended = [demos.path(n) for n in demos.NAMES]
+def study_readings(s: Hoap2StudySettings) -> tuple[Reading, ...]:
+    """The readings `s.parts` asks for, the faithful first."""
+    return (((FAITHFUL,) if "teaching" in s.parts else ())
+            + (OTHER_READINGS if "readings" in s.parts else ()))
+
+
+def force_control(s: Hoap2StudySettings) -> ForceControl:
+    return ForceControl.make(kp=s.force_kp, ki=s.force_ki, zmp_feedback=s.zmp_feedback,
+                             carry=s.carry, com_limit=s.com_limit, zmp_margin=s.zmp_margin)
+
+
+def _stack(trees: list[Any]) -> Any:
+    return jax.tree.map(lambda *x: jnp.stack(x), *trees)
+
+
+def _board_tasks(paths, forces, durations, boards, estimates, controls) -> Hoap2Task:
+    """A batch of board tasks, one per row of every argument (numpy)."""
+    return _stack([Hoap2Task.make(board=b, path=p, force=f, duration=d, estimate=e,
+                                  control=c)
+                   for p, f, d, b, e, c in zip(paths, forces, durations, boards, estimates,
+                                               controls, strict=True)])
+
+
+def touch_path() -> tuple[np.ndarray, np.ndarray, float]:
+    """The teacher's path over the three marks (a raised-cosine move onto each, then
+    held), its press, and its duration."""
+    duration = TOUCH_HOLD_S * len(TOUCH_MARKS)
+    t = np.linspace(0.0, duration, demos.SAMPLES)
+    k = np.minimum((t // TOUCH_HOLD_S).astype(int), len(TOUCH_MARKS) - 1)
+    marks = np.array(TOUCH_MARKS)
+    before = marks[np.maximum(k - 1, 0)]
+    a = np.clip((t - k * TOUCH_HOLD_S) / 0.5, 0.0, 1.0)
+    a = np.where(k == 0, 1.0, 0.5 - 0.5 * np.cos(np.pi * a))
+    uv = before + a[:, None] * (marks[k] - before)
+    press = TOUCH_PRESS * np.clip(t / 0.3, 0.0, 1.0)
+    return np.concatenate([uv, np.zeros((t.size, 1))], 1), press, duration
+
+
+def touch(s: Hoap2StudySettings, runner: Runner) -> dict[str, Any]:
+    """Each board's pose estimated from three touches of the sponge."""
+    path, press, duration = touch_path()
+    env = envs.make("hoap2_teach", episode_time=duration)
+    n = len(BOARDS)
+    tasks = _board_tasks([path] * n, [press] * n, [duration] * n, list(BOARDS.values()),
+                         [BOARD] * n, [ForceControl.make()] * n)
+    runner.log(f"touching {n} boards at {len(TOUCH_MARKS)} marks each")
+    trace = episodes(runner, "touch", env, tasks, np.ones(n), s.chunk, s.devices)
+    steps = [int(round((i * TOUCH_HOLD_S + TOUCH_READ_S) / env.dt)) for i in range(3)]
+    local = trace.obs[:, steps, :3]      # in the reference frame BOARD
+    to_world = jax.vmap(lambda x: hoap2_arm.from_board(x, jnp.asarray(BOARD, jnp.float32)))
+    points = np.stack([np.asarray(to_world(jnp.asarray(p))) for p in local])
+    estimates = np.stack([np.asarray(hoap2_arm.board_from_touches(jnp.asarray(p)))
+                          for p in points])
+    return {"names": list(BOARDS), "true": np.array(list(BOARDS.values())),
+            "points": points, "estimate": estimates, "failed": trace.failed}
+
+
+def teach(s: Hoap2StudySettings, runner: Runner, speeds: list[float],
+          estimate: np.ndarray) -> dict[str, Any]:
+    """The four demonstrations at each of `speeds` (m/s peak; 0 as scripted), simulated
+    on the taught board and recorded in its estimated frame; rows speed-major."""
+    intended = [demos.path(n, demos.pace_for(n, v) if v > 0 else 1.0)
+                for v in speeds for n in demos.NAMES]
     durations = np.array([d for _, _, d in intended])
     env = envs.make("hoap2_teach", episode_time=durations.max() + SETTLE_S)
-    tasks = stack_tasks(np.stack([p for p, _, _ in intended]),
-                        np.stack([f for _, f, _ in intended]), durations)
-    runner.log(f"teaching: {len(intended)} demonstrations ({env.max_steps} steps each)")
-    trace = episodes(runner, "teach", env, tasks, np.ones(len(intended)), s.chunk, s.devices)
-    records = [resample(trace.obs[i], env.dt, durations[i], s.samples)
-               for i in range(len(intended))]
-    return {"names": list(demos.NAMES), "durations": durations,
+    n = len(intended)
+    tasks = _board_tasks([p for p, _, _ in intended], [f for _, f, _ in intended], durations,
+                         [BOARD] * n, [estimate] * n, [ForceControl.make()] * n)
+    runner.log(f"teaching: {n} demonstrations ({env.max_steps} steps each)")
+    trace = episodes(runner, "teach", env, tasks, np.ones(n), s.chunk, s.devices)
+    records = [resample(trace.obs[i], env.dt, durations[i], s.samples) for i in range(n)]
+    return {"names": list(demos.NAMES) * len(speeds), "speeds": np.repeat(speeds, 4),
+            "durations": durations,
             "intended": np.stack([p for p, _, _ in intended]),
             "intended_force": np.stack([f for _, f, _ in intended]),
             "t": np.stack([r[0] for r in records]), "record": np.stack([r[1] for r in records]),
@@ -109,42 +206,95 @@ def learn(s: Hoap2StudySettings, taught: dict[str, Any]) -> dict[str, Any]:
             "record_acceleration": np.asarray(rec_dd)}
 
 
-def reproduce(s: Hoap2StudySettings, runner: Runner, taught: dict[str, Any],
-              learned: dict[str, Any]) -> dict[str, Any]:
-    """Each retrieved trajectory run on the robot by hybrid position/force control."""
+def reproduce(s: Hoap2StudySettings, runner: Runner, rows: list[tuple[int, int, ForceControl]],
+              taught: dict[str, Any], learned: dict[str, Any], touched: dict[str, Any]
+              ) -> dict[str, Any]:
+    """Each (demonstration row, board, controller) of `rows` reproduced on the robot by
+    hybrid position/force control, on the board's estimate."""
     durations = taught["durations"]
     env = envs.make("hoap2_reproduce", episode_time=durations.max() + SETTLE_S)
-    tasks = stack_tasks(learned["position"], learned["force"], durations)
-    runner.log(f"reproduction: {len(durations)} trajectories")
-    trace = episodes(runner, "reproduce", env, tasks, np.zeros(len(durations)), s.chunk,
-                     s.devices)
+    demo, board = [r[0] for r in rows], [r[1] for r in rows]
+    tasks = _board_tasks(learned["position"][demo], learned["force"][demo], durations[demo],
+                         touched["true"][board], touched["estimate"][board],
+                         [r[2] for r in rows])
+    runner.log(f"reproduction: {len(rows)} trajectories")
+    trace = episodes(runner, "reproduce", env, tasks, np.zeros(len(rows)), s.chunk, s.devices)
     return {"obs": trace.obs, "end_step": trace.end_step, "failed": trace.failed,
             "control_dt": env.dt}
 
 
+def _pick(tree: dict[str, Any], rows: list[int]) -> dict[str, Any]:
+    """The given rows of every per-row array of a phase's result."""
+    n = len(tree["durations"]) if "durations" in tree else None
+    out = {}
+    for k, v in tree.items():
+        if isinstance(v, np.ndarray) and v.ndim and (n is None or v.shape[0] == n):
+            out[k] = v[rows]
+        elif isinstance(v, list) and n is not None and len(v) == n:
+            out[k] = [v[i] for i in rows]
+        else:
+            out[k] = v
+    return out
+
+
+def teaching_readings(s: Hoap2StudySettings, runner: Runner) -> dict[str, Any]:
+    """Each reading's touches, teaching, learning and reproduction on every board."""
+
+    def run_group(first: Hoap2StudySettings, group: list[Reading], runner: Runner) -> list:
+        chosen = [readings.settings_for(s, r) for r in group]
+        speeds = sorted({c.demo_speed for c in chosen})
+        touched = touch(s, runner)
+        taught = teach(s, runner, speeds, touched["estimate"][0])
+        learned = learn(s, taught)
+        rows = [(speeds.index(c.demo_speed) * 4 + d, b, force_control(c))
+                for c in chosen for b in range(len(BOARDS)) for d in range(4)]
+        done = reproduce(s, runner, rows, taught, learned, touched)
+        out, per = [], len(BOARDS) * 4
+        for g, c in enumerate(chosen):
+            demo = [speeds.index(c.demo_speed) * 4 + d for d in range(4)]
+            boards = {}
+            for b, name in enumerate(BOARDS):
+                mine = list(range(g * per + b * 4, g * per + b * 4 + 4))
+                boards[name] = {k: (v[mine] if isinstance(v, np.ndarray) else v)
+                                for k, v in done.items()}
+            out.append({"touch": touched, "teaching": _pick(taught, demo),
+                        "learning": {k: v[demo] for k, v in learned.items()},
+                        "boards": boards})
+        return out
+
+    return readings.run(study_readings(s), s, runner, run_group, TRACED)
+
+
+STRATEGIES = ("ankle", "ankle_hip", "ankle_rns")   # the env's actions 0, 1, 2
+
+
 def pulls(s: Hoap2StudySettings, runner: Runner) -> dict[str, Any]:
-    """A growing pull on the hand per direction, ankle strategy alone and with the hip."""
+    """A growing pull on the hand per direction, the ankle strategy alone, with the
+    joint-space hip rule, and with the Reaction Null Space hip strategy."""
     env = envs.make("hoap2", episode_time=s.max_pull_time)
-    angle = np.repeat(np.arange(s.directions) * 2 * np.pi / s.directions, 2)
-    hip = np.tile([0.0, 1.0], s.directions)
+    k = len(STRATEGIES)
+    angle = np.repeat(np.arange(s.directions) * 2 * np.pi / s.directions, k)
+    hip = np.tile(np.arange(k, dtype=float), s.directions)
     rate = s.pull_rate * np.stack([np.cos(angle), np.sin(angle), np.zeros_like(angle)], 1)
     tasks = jax.vmap(lambda p: Hoap2Task.make(pull=p))(jnp.asarray(rate, jnp.float32))
-    runner.log(f"pulls: {s.directions} directions, ankle alone and ankle + hip")
+    runner.log(f"pulls: {s.directions} directions, {', '.join(STRATEGIES)}")
     trace = episodes(runner, "pull", env, tasks, hip, s.chunk, s.devices)
     held = trace.end_step * env.dt * s.pull_rate
-    return {"direction_deg": np.degrees(angle[::2]), "ankle": held[0::2], "ankle_hip": held[1::2],
-            "ankle_fell": trace.failed[0::2], "ankle_hip_fell": trace.failed[1::2],
-            "peak_hip_weight": trace.metrics["peak_hip_weight"][1::2],
-            "limit": s.pull_rate * s.max_pull_time}
+    out = {"direction_deg": np.degrees(angle[::k]), "limit": s.pull_rate * s.max_pull_time,
+           "strategies": list(STRATEGIES)}
+    for i, name in enumerate(STRATEGIES):
+        out[name] = held[i::k]
+        out[f"{name}_fell"] = trace.failed[i::k]
+        out[f"{name}_peak_hip_weight"] = trace.metrics["peak_hip_weight"][i::k]
+    return out
 
 
 def run(s: Hoap2StudySettings, runner: Runner) -> dict[str, Any]:
     """Everything the figures and the JSON report need (numpy)."""
-    out: dict[str, Any] = {"settings": dataclasses.asdict(s), "board": list(BOARD)}
-    if "teaching" in s.parts:
-        out["teaching"] = taught = teach(s, runner)
-        out["learning"] = learned = learn(s, taught)
-        out["reproduction"] = reproduce(s, runner, taught, learned)
+    out: dict[str, Any] = {"settings": dataclasses.asdict(s), "board": list(BOARD),
+                           "readings": study_readings(s)}
+    if out["readings"]:
+        out["teaching_readings"] = teaching_readings(s, runner)
     if "pulls" in s.parts:
         out["pulls"] = pulls(s, runner)
     return out

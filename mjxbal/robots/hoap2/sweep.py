@@ -1,9 +1,10 @@
 """The `hoap2` sweep: pushes on the chest of the standing robot (right arm held, no
-board), the ankle strategy alone against ankle + hip (SPEC, "The impulse sweep").
+board), the ankle strategy alone against ankle + hip, the hip strategy by the
+joint-space rule and by Reaction Null Space (SPEC, "The impulse sweep").
 
-Both controllers are scripted (nothing is trained): one cell is the same push run twice
-in one vmapped program, with the env's action (the hip strategy's switch) off and on. A cell is survived
-when the robot has not fallen `horizon` s after the push."""
+The controllers are scripted (nothing is trained): one cell is the same push run three
+times in one vmapped program, the env's action choosing the balance (0, 1, 2). A cell is
+survived when the robot has not fallen `horizon` s after the push."""
 from __future__ import annotations
 
 from typing import Any
@@ -21,8 +22,9 @@ from mjxbal.runner import grid
 from mjxbal.runner.pieces import Runner
 from mjxbal.runner.sweep import Column, SweepResult
 
-CONTROLLERS = ("ankle", "ankle_hip")
-LABELS = {"ankle": "ankle strategy", "ankle_hip": "ankle + hip strategy"}
+CONTROLLERS = ("ankle", "ankle_hip", "ankle_rns")
+LABELS = {"ankle": "ankle strategy", "ankle_hip": "ankle + hip (joint-space rule)",
+          "ankle_rns": "ankle + hip (Reaction Null Space)"}
 
 
 class Hoap2Sweep:
@@ -47,15 +49,14 @@ class Hoap2Sweep:
 
     def evaluate_cell(self, shared: Any, task: PushTask, key: jax.Array,
                       index: jax.Array) -> dict[str, Any]:
-        """The same push with the hip strategy off and on."""
+        """The same push under each balance strategy."""
         del shared, index
         push = PushTask.make(task.direction, task.impulse, self.s.push_time,
                              self.s.push_duration)
         out = jax.vmap(lambda hip: rollout(self.env, constant(hip), key,
                                            Hoap2Task.make(push=push), self.env.max_steps))(
-            jnp.array([0, 1], jnp.int32))
-        pick = lambda i: jax.tree.map(lambda x: x[i], out)  # noqa: E731
-        return {"ankle": pick(0), "ankle_hip": pick(1)}
+            jnp.arange(len(CONTROLLERS), dtype=jnp.int32))
+        return {c: jax.tree.map(lambda x, i=i: x[i], out) for i, c in enumerate(CONTROLLERS)}
 
     def cell_env_steps(self) -> int:
         return len(CONTROLLERS) * self.env.max_steps
@@ -65,19 +66,21 @@ class Hoap2Sweep:
         return env_steps, env_steps * self.env.n_substeps
 
     def columns(self, result: SweepResult) -> list[Column]:
-        ankle, hip = (grid.largest_survived(result.survived(c), result.impulses)
-                      for c in CONTROLLERS)
+        best = {c: [float(v) for v in grid.largest_survived(result.survived(c),
+                                                             result.impulses)]
+                for c in CONTROLLERS}
         top = float(result.impulses[-1])
-        floats = lambda x: [float(v) for v in x]  # noqa: E731
-        return [Column("ankle_impulse", floats(ankle), "ankle", ".2f", LABELS["ankle"]),
-                Column("ankle_hip_impulse", floats(hip), "ankle+hip", ".2f",
-                       LABELS["ankle_hip"]),
-                Column("any_at_max", [bool(max(a, b) >= top) for a, b in
-                                      zip(ankle, hip, strict=True)])]
+        short = {"ankle": "ankle", "ankle_hip": "ankle+hip", "ankle_rns": "ankle+RNS"}
+        return ([Column(f"{c}_impulse", best[c], short[c], ".2f", LABELS[c])
+                 for c in CONTROLLERS]
+                + [Column("any_at_max", [bool(max(v) >= top) for v in
+                                         zip(*best.values(), strict=True)])])
 
     def meta(self, result: SweepResult) -> dict[str, Any]:
         w = np.asarray(result.outcomes["ankle_hip"].metrics["peak_hip_weight"])
-        return {"hip_engaged_cells": int((w > 0.5).sum()), "push_time_s": self.s.push_time,
+        v = np.asarray(result.outcomes["ankle_rns"].metrics["peak_hip_weight"])
+        return {"hip_engaged_cells": int((w > 0.5).sum()),
+                "rns_engaged_cells": int((v > 0.5).sum()), "push_time_s": self.s.push_time,
                 "push_duration_s": self.s.push_duration, "horizon_s": self.s.horizon}
 
 
