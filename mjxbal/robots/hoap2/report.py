@@ -96,6 +96,8 @@ def demo_rows(r: dict[str, Any]) -> list[dict[str, Any]]:
             "mean_speed_demo_mps": round(float(_speed(t, rec[:, :3])[moving].mean()), 3),
             "zmp_inside_share": round(float(inside_support(rp["zmp"]).mean()), 3) if k else None,
             "teaching_fell": bool(te["failed"][i] > 0),
+            "teaching_fell_at_s": (round(float(te["fell_at"][i]), 2)
+                                   if te["failed"][i] > 0 else None),
             "teaching_peak_hip_weight": round(float(te["peak_hip_weight"][i]), 2)})
     return rows
 

@@ -7,7 +7,8 @@ each ambiguous reading of the reproduction controller measured side by side.
 1. Teaching: four demonstrations (`demos`) on the taught board, the teacher's force on
    the hand pulling the sponge along a path while pressing, the arm compliant, the lower
    body balancing (ankle + hip); each recorded as the sponge's position and the board's
-   normal force in the board's (estimated) frame, resampled to `samples` points.
+   normal force in the board's (estimated) frame, resampled to `samples` points; a
+   demonstration during which the robot fell is kept up to 0.5 s before the fall.
 2. Learning: a mixture of K PD attractors per demonstration for the position (3-D) and
    for the force (1-D), and the trajectory each model retrieves.
 3. Reproduction: each retrieved trajectory run by hybrid position/force control
@@ -176,9 +177,12 @@ def teach(s: Hoap2StudySettings, runner: Runner, speeds: list[float],
                          [BOARD] * n, [estimate] * n, [ForceControl.make()] * n)
     runner.log(f"teaching: {n} demonstrations ({env.max_steps} steps each)")
     trace = episodes(runner, "teach", env, tasks, np.ones(n), s.chunk, s.devices)
-    records = [resample(trace.obs[i], env.dt, durations[i], s.samples) for i in range(n)]
+    # a demonstration during which the robot fell is kept up to just before the fall
+    fell_at = np.where(trace.failed > 0, trace.end_step * env.dt, np.inf)
+    kept = np.minimum(durations, fell_at - SETTLE_S)
+    records = [resample(trace.obs[i], env.dt, kept[i], s.samples) for i in range(n)]
     return {"names": list(demos.NAMES) * len(speeds), "speeds": np.repeat(speeds, 4),
-            "durations": durations,
+            "durations": kept, "scripted_durations": durations, "fell_at": fell_at,
             "intended": np.stack([p for p, _, _ in intended]),
             "intended_force": np.stack([f for _, f, _ in intended]),
             "t": np.stack([r[0] for r in records]), "record": np.stack([r[1] for r in records]),
