@@ -24,6 +24,11 @@ from mjxbal import devices as _devices
 DEFAULT_CHUNK = 256
 
 
+def stack_trees(trees: list[Any]) -> Any:
+    """Equal-shaped pytrees (one per row) stacked into one with a leading row axis."""
+    return jax.tree.map(lambda *x: jnp.stack(x), *trees)
+
+
 def chunked_vmap(fn: Callable[..., Any], chunk_size: int = DEFAULT_CHUNK) -> Callable[..., Any]:
     """Like `jax.vmap(fn)` over the leading axis of every argument, computed
     `chunk_size` rows at a time. The batch is padded up to a whole number of chunks

@@ -12,12 +12,12 @@ import dataclasses
 from typing import Any
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 from mjxbal import envs
 from mjxbal.agents import Discretiser
 from mjxbal.agents.montecarlo import MCConfig
+from mjxbal.batching import stack_trees
 from mjxbal.envs.arm.hammer import WINDOW_ON, HammerTask
 from mjxbal.loops import mc
 from mjxbal.loops.qlearning import greedy_policy
@@ -87,10 +87,6 @@ def task_for(s: ArmStudySettings, window: str) -> HammerTask:
                            float(s.energy == "per state change"))
 
 
-def _stack(trees: list[Any]) -> Any:
-    return jax.tree.map(lambda *x: jnp.stack(x), *trees)
-
-
 def _rows(s: ArmStudySettings, group: list[Reading]) -> list[tuple[str, str, ArmStudySettings]]:
     """(reading, window, its settings) of every run of a group, reading- then window-major."""
     out = []
@@ -106,8 +102,8 @@ def train(s: ArmStudySettings, first: ArmStudySettings, rows: list[tuple], runne
     """Every run of a group trained until learned or out of budget."""
     env = make_env(first)
     disc = Discretiser.make(env.config.obs_low, env.config.obs_high, env.config.bins)
-    tasks = _stack([task_for(e, w) for _, w, e in rows])
-    configs = _stack([mc_config(e) for _, _, e in rows])
+    tasks = stack_trees([task_for(e, w) for _, w, e in rows])
+    configs = stack_trees([mc_config(e) for _, _, e in rows])
     n = len(rows)
     carry = jax.jit(mc.group_start(env, disc, s.episodes, n, s.devices))(
         jax.random.split(jax.random.PRNGKey(s.seed), n), tasks)

@@ -33,7 +33,7 @@ import numpy as np
 from mjxbal import envs
 from mjxbal.agents import pd_mixture
 from mjxbal.agents.pd_mixture import PDMixtureConfig
-from mjxbal.batching import sharded_vmap
+from mjxbal.batching import sharded_vmap, stack_trees
 from mjxbal.envs.hoap2 import arm as hoap2_arm
 from mjxbal.envs.hoap2.env import Hoap2Env, Hoap2Task
 from mjxbal.envs.hoap2.reproduce import ForceControl
@@ -118,13 +118,9 @@ def force_control(s: Hoap2StudySettings) -> ForceControl:
                              carry=s.carry, com_limit=s.com_limit, zmp_margin=s.zmp_margin)
 
 
-def _stack(trees: list[Any]) -> Any:
-    return jax.tree.map(lambda *x: jnp.stack(x), *trees)
-
-
 def _board_tasks(paths, forces, durations, boards, estimates, controls) -> Hoap2Task:
     """A batch of board tasks, one per row of every argument (numpy)."""
-    return _stack([Hoap2Task.make(board=b, path=p, force=f, duration=d, estimate=e,
+    return stack_trees([Hoap2Task.make(board=b, path=p, force=f, duration=d, estimate=e,
                                   control=c)
                    for p, f, d, b, e, c in zip(paths, forces, durations, boards, estimates,
                                                controls, strict=True)])

@@ -17,7 +17,7 @@ import numpy as np
 from mjxbal import envs
 from mjxbal.agents import dqn
 from mjxbal.agents.dqn import DQNConfig
-from mjxbal.batching import sharded_vmap
+from mjxbal.batching import sharded_vmap, stack_trees
 from mjxbal.envs.contract import Env
 from mjxbal.envs.nao import sole as nao_sole
 from mjxbal.loops import dqn as dqn_loop
@@ -184,10 +184,6 @@ def _hyper(config: DQNConfig, s: NaoStudySettings) -> dqn.Hyper:
     return dqn.hyper(config, **given)
 
 
-def _stack(hypers: list[dqn.Hyper]) -> dqn.Hyper:
-    return jax.tree.map(lambda *x: jnp.stack(x), *hypers)
-
-
 def _dqn_readings(s: NaoStudySettings, runner: Runner, shapes: dict[str, nao_sole.Sole],
                   chosen: str, key: jax.Array) -> dict[str, Group]:
     """Every reading's DQN runs (`s.seeds` each), groups of readings that differ only in
@@ -198,7 +194,7 @@ def _dqn_readings(s: NaoStudySettings, runner: Runner, shapes: dict[str, nao_sol
     def run_group(first: NaoStudySettings, group: list[Reading], runner: Runner) -> list[Group]:
         each = [readings.settings_for(s, r) for r in group]
         labels = [r.name for r in group for _ in range(s.seeds)]
-        hypers = _stack([_hyper(config, e) for e in each for _ in range(s.seeds)])
+        hypers = stack_trees([_hyper(config, e) for e in each for _ in range(s.seeds)])
         paper = PAPER_READINGS[0].name
         longer = dataclasses.replace(first, episodes=first.episodes * first.episode_factor,
                                      max_steps=first.max_steps * first.episode_factor)
