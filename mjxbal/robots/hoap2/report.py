@@ -308,14 +308,14 @@ def readings_section(result: dict[str, Any], out_dir: str) -> dict[str, Any]:
     table = readings.write(out_dir, result["readings"], REPRODUCTION_CLAIMS, per,
                            stem="hoap2_readings")
     first = next(iter(rd.values()))
-    write_csv(os.path.join(out_dir, "touches.csv"), touch_rows(first["touch"]))
+    touches = touch_rows(first["touch"])
+    write_csv(os.path.join(out_dir, "touches.csv"), touches)
     views = {b: board_view(first, b) for b in first["boards"]}
     write_records(views["taught"], out_dir)
     trajectories_figure(views, out_dir)
     force_figure(views["taught"], out_dir)
     zmp_figure(views["taught"], out_dir)
-    return {"demonstrations": rows, "readings_table": table,
-            "touches": touch_rows(first["touch"])}
+    return {"demonstrations": rows, "readings_table": table, "touches": touches}
 
 
 def write(result: dict[str, Any], out_dir: str, timings: dict[str, float]) -> dict[str, Any]:
