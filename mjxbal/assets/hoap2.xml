@@ -25,9 +25,13 @@
   Contact (bitmasks keep every other pair out): the four corner spheres of each sole meet
   the floor, each inside a touch-sensor site (the FSRs), with the high friction of the
   paper's anti-slip coating (the hand's push on the board turns the robot about the
-  vertical, which the soles must hold: with MuJoCo's pyramidal cones and the default
-  friction impedance the soles crept round under a steady 1.5 N.m, about 48 degrees in
-  5 s; elliptic cones with impratio 10 hold it to about 1 degree); the sponge (a pad with four contact spheres
+  vertical, which the soles must hold: with MuJoCo's pyramidal cones the soles crept
+  round under a steady 1.5 N.m, about 48 degrees in 5 s; elliptic cones with impratio 10
+  hold it to about 1 degree). The option line's 12 solver iterations (16 line-search)
+  and the sole spheres' solimp 0.99 0.999 0.001 came from the same search: neither alone
+  held the soles (the foot's yaw 3.2 s into a reproduction went from -14 to -13
+  degrees), they stayed in, and every hoap2 figure since is computed with them; 12
+  iterations exceed physics.MAX_UNROLL, so the step runs MJX's solver loop. The sponge (a pad with four contact spheres
   on its face) meets the whiteboard, a mocap box whose pose the env sets per episode, inside a touch site (the
   true contact force the feet's estimate is judged against).
 -->
