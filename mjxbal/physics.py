@@ -9,6 +9,12 @@ has converged keeps its state exactly as the while loop would (the same stopping
 applied per world), so the result is `mjx.step`'s, to float round-off
 (`tests/test_physics.py`). Everything else is MJX's own pipeline, called stage by stage.
 
+Where the model has at most `SUBSTITUTION_MAX_DOFS` dofs, every Cholesky *solve* in the
+step (not the factorisations) is forward and back substitution in `jnp` with the worlds
+in the SIMD lanes instead of LAPACK's batched triangular solves (`mjxbal.linalg`): faster
+for `ars` (20 dofs), even for `darwin` (26) and slower for `hoap2` (33) in the bench's
+A/B (README, "Speed"), and a few seconds more to compile.
+
 Unrolling grows the compiled program with the iteration count, so models asking for
 more than `MAX_UNROLL` iterations keep MJX's while loop.
 
@@ -32,7 +38,10 @@ from mujoco.mjx._src import sensor as _sensor
 from mujoco.mjx._src import solver as _solver
 from mujoco.mjx._src.types import DisableBit, IntegratorType, SolverType
 
+from mjxbal import linalg
+
 MAX_UNROLL = 8
+SUBSTITUTION_MAX_DOFS = 20
 
 
 def _converged(m: mjx.Model, d: mjx.Data, ctx: _solver.Context) -> jax.Array:
@@ -93,9 +102,21 @@ def forward(m: mjx.Model, d: mjx.Data) -> mjx.Data:
     return _sensor.sensor_acc(m, d)
 
 
+def cholesky_solves(m: mjx.Model) -> contextlib.AbstractContextManager:
+    """Where the step's Cholesky solves go while it is traced: substitution for models
+    of at most `SUBSTITUTION_MAX_DOFS` dofs, else LAPACK (a no-op context)."""
+    if m.nv <= SUBSTITUTION_MAX_DOFS:
+        return linalg.substitution_solves()
+    return contextlib.nullcontext()
+
+
 def step(m: mjx.Model, d: mjx.Data) -> mjx.Data:
     """`mjx.step` (Euler or implicitfast) with the unrolled solver."""
-    d = forward(m, d)
+    with cholesky_solves(m):
+        return _integrate(m, forward(m, d))
+
+
+def _integrate(m: mjx.Model, d: mjx.Data) -> mjx.Data:
     if m.opt.integrator == IntegratorType.EULER:
         return _fwd.euler(m, d)
     if m.opt.integrator == IntegratorType.IMPLICITFAST:

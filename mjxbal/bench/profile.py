@@ -85,13 +85,19 @@ def standing_batch(env: Env, batch: int, settle_steps: int = 10) -> Any:
     return jax.jit(jax.vmap(settle))(keys)
 
 
+def _traced(m, stage: Stage, d):
+    """`stage(m, d)` with the Cholesky solves the step uses (`physics.cholesky_solves`)."""
+    with physics.cholesky_solves(m):
+        return stage(m, d)
+
+
 def mjx_stages(env: Env, batch: int, repeats: int = 5) -> dict[str, float]:
     """Microseconds per world-step of each MJX stage (and the whole step, "step"),
     vmapped over `batch` worlds on the default device; each compiled and timed alone."""
     m, d = env.model, standing_batch(env, batch)
     out = {}
     for name, (stage, _) in STAGES.items():
-        run = jax.jit(jax.vmap(lambda d, stage=stage: stage(m, d)))
+        run = jax.jit(jax.vmap(lambda d, stage=stage: _traced(m, stage, d)))
         nxt = jax.block_until_ready(run(d))
         out[name] = _best_time(lambda run=run, d=d: run(d), repeats) / batch * 1e6
         d = nxt
