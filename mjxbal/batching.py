@@ -99,7 +99,7 @@ def tied(tree: Any, probe: Any) -> Any:
     return jax.tree.map(lambda x: jnp.where(never, x, x), tree)
 
 
-def _mesh(n_dev: int) -> Any:
+def device_mesh(n_dev: int) -> Any:
     """The first `n_dev` devices as a 1-D mesh whose axis, "rows", splits the batch."""
     from jax.sharding import Mesh
 
@@ -124,7 +124,7 @@ def sharded_batch(block: Callable[..., Any], chunk_size: int = DEFAULT_CHUNK,
         return per_device
     from jax.sharding import PartitionSpec
 
-    sharded = jax.shard_map(per_device, mesh=_mesh(n_dev), in_specs=PartitionSpec("rows"),
+    sharded = jax.shard_map(per_device, mesh=device_mesh(n_dev), in_specs=PartitionSpec("rows"),
                             out_specs=PartitionSpec("rows"), check_vma=False)
 
     def run(*args):
@@ -147,5 +147,5 @@ def on_every_device(fn: Callable[..., Any], devices: int = 0) -> Callable[..., A
         return fn
     from jax.sharding import PartitionSpec
 
-    return jax.shard_map(fn, mesh=_mesh(n_dev), in_specs=PartitionSpec(),
+    return jax.shard_map(fn, mesh=device_mesh(n_dev), in_specs=PartitionSpec(),
                          out_specs=PartitionSpec(), check_vma=False)

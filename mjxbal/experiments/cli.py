@@ -53,14 +53,16 @@ def checked(argv: Sequence[str] | None) -> tuple[str, argparse.Namespace, Any]:
 def run_study(robot: str, settings: Any, args: argparse.Namespace, log: command.Log) -> str:
     """The robot's study through the runner (checkpointed), then its report."""
     from mjxbal import cluster
+    from mjxbal.runner import exported
     from mjxbal.runner.checkpoint import Checkpoint
     from mjxbal.runner.pieces import Runner
 
     t0 = time.perf_counter()
     stamp = dataclasses.asdict(settings) | {"robot": robot, "job": "experiments"}
-    checkpoint = Checkpoint(os.path.join(args.out, ".checkpoint"), stamp, command.versions(),
-                            args.resume)
-    result = robots.part(robot, "study").run(settings, Runner(checkpoint, log))
+    versions = command.versions()
+    checkpoint = Checkpoint(os.path.join(args.out, ".checkpoint"), stamp, versions, args.resume)
+    store = exported.for_job(stamp | {"versions": versions})
+    result = robots.part(robot, "study").run(settings, Runner(checkpoint, log, store))
     wall = time.perf_counter() - t0
     if not cluster.is_writer():
         return f"this process: done; process 0 wrote {args.out}/"

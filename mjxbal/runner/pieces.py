@@ -18,6 +18,7 @@ from mjxbal.batching import pad_rows
 from mjxbal.cluster import barrier, to_host
 from mjxbal.console import Log, progress
 from mjxbal.runner.checkpoint import Checkpoint
+from mjxbal.runner.exported import ProgramStore
 
 
 def split_blocks(n: int, size: int) -> list[tuple[int, int]]:
@@ -31,9 +32,11 @@ class Runner:
     """Runs pieces with a `Checkpoint` (or none: nothing saved, nothing resumed) and
     adds up the seconds spent compiling and running."""
 
-    def __init__(self, checkpoint: Checkpoint | None, log: Log = print):
+    def __init__(self, checkpoint: Checkpoint | None, log: Log = print,
+                 store: ProgramStore | None = None):
         self.ckpt = checkpoint
         self.log = log
+        self.store = store   # programs exported by an earlier run of the job, if any
         self.compile_s = 0.0
         self.run_s = 0.0
         self.programs: dict[str, dict[str, float]] = {}   # what -> seconds by phase
@@ -53,8 +56,15 @@ class Runner:
 
     def compile(self, fn: Callable[..., Any], *args: Any, what: str = "program") -> Any:
         """`jax.jit(fn)` traced, lowered and compiled for `args`, each phase timed (in
-        `programs[what]`; XLA's compile is the part the persistent cache can skip)."""
+        `programs[what]`; XLA's compile is the part the persistent cache can skip, and
+        with a `store` the tracing and lowering are loaded from an earlier run's)."""
         what = self.prefix + what
+        if self.store is not None:
+            compiled, phases = self.store.compile(fn, args, what)
+            barrier(what)
+            self.compile_s += sum(v for v in phases.values() if not isinstance(v, bool))
+            self.programs[what] = phases
+            return compiled
         t0 = time.perf_counter()
         traced = jax.jit(fn).trace(*args)
         t1 = time.perf_counter()

@@ -10,7 +10,7 @@ from typing import Any
 import jax
 
 from mjxbal import cluster, command, robots
-from mjxbal.runner import report, sweep
+from mjxbal.runner import exported, report, sweep
 from mjxbal.runner.checkpoint import Checkpoint
 from mjxbal.runner.pieces import Runner
 
@@ -23,7 +23,8 @@ def run_sweep(robot: str, settings: Any, out_dir: str, resume: bool, log: comman
     versions = command.versions()
     stamp = dataclasses.asdict(settings) | {"robot": robot}
     checkpoint = Checkpoint(os.path.join(out_dir, ".checkpoint"), stamp, versions, resume)
-    result = sweep.run(spec, settings, Runner(checkpoint, log))
+    store = exported.for_job(stamp | {"versions": versions})
+    result = sweep.run(spec, settings, Runner(checkpoint, log, store))
     wall = time.perf_counter() - t0
     columns = spec.columns(result)
     counts = report.episode_counts(result, spec)
