@@ -218,11 +218,24 @@ def test_more_devices_than_the_host_gives_are_refused(tmp_path):
     assert r.returncode == 2 and "this host can give 2" in r.stderr
 
 
-@pytest.mark.parametrize("args", [["--sizes", "0"], ["--sizes", "x"], ["--robot", "nosuchbot"]])
+@pytest.mark.parametrize("args", [["--sizes", "0"], ["--sizes", "x"], ["--robot", "nosuchbot"],
+                                  ["--platform", "tpu"]])
 def test_bench_bad_input_is_one_line_and_exit_2(args):
     r = subprocess.run([sys.executable, "-m", "mjxbal.bench", *args], capture_output=True,
                        text=True, timeout=60)
     assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert len([ln for ln in r.stderr.splitlines() if ln.strip()]) == 1
+
+
+def test_bench_gpu_without_a_gpu_jaxlib_is_one_line_and_exit_2():
+    import jax
+    if jax.default_backend() != "cpu":
+        pytest.skip("a GPU is here: --platform gpu would run")
+    r = subprocess.run([sys.executable, "-m", "mjxbal.bench", "--platform", "gpu", "--sizes", "8"],
+                       capture_output=True, text=True, timeout=60,
+                       env={k: v for k, v in os.environ.items() if k != "JAX_PLATFORMS"})
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr[-2000:]
+    assert "--platform gpu" in r.stderr
     assert len([ln for ln in r.stderr.splitlines() if ln.strip()]) == 1
 
 

@@ -19,6 +19,7 @@ from mjxbal.bench.throughput import bench_size, control_steps_for
 PROG = "python -m mjxbal.bench"
 MAX_BATCH = 1 << 20   # worlds in one batch
 WORLD_BYTES = 256 << 10  # one world's physics data, its copies and the learner's share, generously
+PLATFORMS = {"auto": None, "cpu": "cpu", "gpu": "cuda"}   # --platform -> jax_platforms
 
 
 def plot(path: str, robot: str, rows: list[dict]) -> None:
@@ -55,12 +56,34 @@ def parser() -> argparse.ArgumentParser:
     command.add_number(p, "--processes", int, 1, "N > 1: MJX alone on 1 process x 1 device, "
                        "1 process x N devices and N processes x 1 device (jax.distributed "
                        "on localhost), side by side", positive=True, maximum=64)
+    p.add_argument("--platform", choices=sorted(PLATFORMS), default="auto",
+                   help="where MJX runs: auto (what JAX finds), cpu, or gpu (needs a CUDA "
+                        "jaxlib); native MuJoCo always runs on the CPU")
     p.add_argument("--json", default=None, help="write the figures to this JSON file")
     p.add_argument("--plot", default=None, help="draw steps/s against batch size to this PNG")
     p.add_argument("--mjx-only", action="store_true", help=argparse.SUPPRESS)
     command.add_console_flags(p)
     command.add_cluster_flags(p)
     return p
+
+
+def use_platform(platform: str) -> None:
+    """Point JAX at `platform` before its backends start; UsageError (one line) when JAX
+    has no such backend here (a CPU-only jaxlib asked for the GPU)."""
+    name = PLATFORMS[platform]
+    if name is None:
+        return
+    import jax
+
+    jax.config.update("jax_platforms", name)
+    if name == "cpu":
+        return
+    try:
+        jax.devices()
+    except Exception as e:   # noqa: BLE001 (jax raises RuntimeError or AssertionError)
+        first = (str(e).strip().splitlines() or [type(e).__name__])[0]
+        raise command.UsageError(f"--platform {platform}: JAX finds no such backend here "
+                                 f"({first[:160]}; a CUDA jaxlib is needed)") from None
 
 
 def checked(argv: Sequence[str] | None) -> tuple[argparse.Namespace, list[int]]:
@@ -76,6 +99,7 @@ def checked(argv: Sequence[str] | None) -> tuple[argparse.Namespace, list[int]]:
     if len(args.robots) != 1 and not args.profile:
         raise command.UsageError("--robot: one robot, unless --profile")
     command.cluster_from(args)
+    use_platform(args.platform)
     for problem in (settings.device_problem(args.devices),
                     settings.memory_problem(max(sizes) * WORLD_BYTES,
                                             f"a batch of {max(sizes):,} worlds")):
