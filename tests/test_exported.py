@@ -53,6 +53,19 @@ def test_loaded_program_gives_the_traced_programs_bits(tmp_path):
         assert out["carry"].label == "carry"
 
 
+def test_arguments_split_over_devices_are_not_for_the_store():
+    args = _args()
+    assert exported.storable(args)
+    if len(jax.devices()) < 2:
+        pytest.skip("one device: nothing is split")
+    from jax.sharding import NamedSharding, PartitionSpec
+    mesh = batching.device_mesh(2)
+    split = jax.device_put(args[0].x, NamedSharding(mesh, PartitionSpec("rows")))
+    whole = jax.device_put(args[0].x, NamedSharding(mesh, PartitionSpec()))
+    assert not exported.storable((args[0].replace(x=split), args[1]))
+    assert exported.storable((args[0].replace(x=whole), args[1]))
+
+
 def test_key_tells_settings_and_shapes_apart(tmp_path):
     args = _args()
     leaves, tree = jax.tree.flatten(args)

@@ -11,8 +11,10 @@ lowers only the call, and XLA's compile is then a cache hit too.
 
 The program is exported on its arguments' leaves and the output's structure kept
 beside it (pickled), so that mjxbal's pytrees need no serialisation of their own; it is
-called on as many devices as it was traced for. A damaged or unreadable entry is traced
-anew and replaced. Several processes (`jax.distributed`) do not use it."""
+called on as many devices as it was traced for, on replicated arguments (a program
+whose arguments arrive split over the devices is traced as without the store). A
+damaged or unreadable entry is traced anew and replaced. Several processes
+(`jax.distributed`) do not use it."""
 from __future__ import annotations
 
 import hashlib
@@ -58,6 +60,18 @@ def for_job(stamp: dict[str, Any], xla_cache: str | None = None) -> "ProgramStor
     if not xla_cache or os.environ.get(ENV_SWITCH, "1") == "0" or jax.process_count() > 1:
         return None
     return ProgramStore(stamp, xla_cache.rstrip(os.sep) + "-exported")
+
+
+def storable(args: tuple) -> bool:
+    """Whether the store can take a program called on `args`: it is called on
+    replicated arguments, so not when an argument is already split over devices (a
+    previous program's rows), where the program is traced as without the store."""
+    for x in jax.tree.leaves(args):
+        sharding = getattr(x, "sharding", None)
+        if isinstance(x, jax.Array) and x.committed and len(sharding.device_set) > 1 \
+                and not sharding.is_fully_replicated:
+            return False
+    return True
 
 
 class ProgramStore:

@@ -18,7 +18,7 @@ from mjxbal.batching import pad_rows
 from mjxbal.cluster import barrier, to_host
 from mjxbal.console import Log, progress
 from mjxbal.runner.checkpoint import Checkpoint
-from mjxbal.runner.exported import ProgramStore
+from mjxbal.runner.exported import ProgramStore, storable
 
 
 def split_blocks(n: int, size: int) -> list[tuple[int, int]]:
@@ -59,7 +59,7 @@ class Runner:
         `programs[what]`; XLA's compile is the part the persistent cache can skip, and
         with a `store` the tracing and lowering are loaded from an earlier run's)."""
         what = self.prefix + what
-        if self.store is not None:
+        if self.store is not None and storable(args):
             compiled, phases = self.store.compile(fn, args, what)
             barrier(what)
             self.compile_s += sum(v for v in phases.values() if not isinstance(v, bool))
