@@ -4,6 +4,7 @@ figures all go through `atomic_write`."""
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import json
 import os
@@ -75,3 +76,18 @@ def save_figure(fig: Any, path: str, dpi: int = 110) -> None:
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
     pyplot().close(fig)
     atomic_write(path, buf.getvalue())
+
+
+def folder_digest(folder: str, suffixes: tuple[str, ...] | None = None) -> str:
+    """A hash of the files under `folder` (their paths relative to it and their
+    contents, in sorted order), of those whose names end in `suffixes` if given."""
+    h = hashlib.sha256()
+    for root, dirs, names in sorted(os.walk(folder)):
+        dirs.sort()
+        for name in sorted(names):
+            if suffixes is None or name.endswith(suffixes):
+                path = os.path.join(root, name)
+                h.update(os.path.relpath(path, folder).encode())
+                with open(path, "rb") as f:
+                    h.update(hashlib.sha256(f.read()).digest())
+    return h.hexdigest()

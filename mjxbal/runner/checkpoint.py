@@ -6,7 +6,6 @@ work. A checkpoint that cannot be used (other settings or versions, a damaged fi
 raises `CheckpointError` with a one-line reason, never a half-restored state."""
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import os
@@ -19,7 +18,7 @@ import jax
 import jax.numpy as jnp
 
 from mjxbal.command import Refused
-from mjxbal.files import atomic_write
+from mjxbal.files import atomic_write, folder_digest
 
 
 class CheckpointError(Refused):
@@ -29,15 +28,7 @@ class CheckpointError(Refused):
 def digest(folder: str) -> str:
     """A hash of every file under `folder` (names and contents), to tell a damaged item
     before orbax reads it: orbax's own failures arrive as logged tracebacks."""
-    h = hashlib.sha256()
-    for root, dirs, files in sorted(os.walk(folder)):
-        dirs.sort()
-        for name in sorted(files):
-            path = os.path.join(root, name)
-            h.update(os.path.relpath(path, folder).encode())
-            with open(path, "rb") as f:
-                h.update(hashlib.sha256(f.read()).digest())
-    return h.hexdigest()
+    return folder_digest(folder)
 
 
 def _load_progress(path: str) -> dict[str, Any]:

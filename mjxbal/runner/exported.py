@@ -29,7 +29,7 @@ import jax
 from jax.sharding import NamedSharding, PartitionSpec
 
 from mjxbal.batching import device_mesh
-from mjxbal.files import atomic_write
+from mjxbal.files import atomic_write, folder_digest
 
 ENV_SWITCH = "MJXBAL_EXPORTED"   # "0": trace every program, as without the store
 
@@ -38,17 +38,8 @@ ENV_SWITCH = "MJXBAL_EXPORTED"   # "0": trace every program, as without the stor
 def source_digest() -> str:
     """A hash of mjxbal's own code and models (every .py and .xml file under the
     package): a changed file must not load a program traced from the old one."""
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    h = hashlib.sha256()
-    for folder, dirs, files in sorted(os.walk(root)):
-        dirs.sort()
-        for name in sorted(files):
-            if name.endswith((".py", ".xml")):
-                path = os.path.join(folder, name)
-                h.update(os.path.relpath(path, root).encode())
-                with open(path, "rb") as f:
-                    h.update(hashlib.sha256(f.read()).digest())
-    return h.hexdigest()
+    return folder_digest(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                         (".py", ".xml"))
 
 
 def for_job(stamp: dict[str, Any], xla_cache: str | None = None) -> "ProgramStore | None":
