@@ -150,7 +150,5 @@ def _load(path: str) -> tuple[Any, Any] | None:
             entry = pickle.load(f)
         _lapack_ready()
         return jax.export.deserialize(bytearray(entry["program"])), entry["out_tree"]
-    except FileNotFoundError:
-        return None
-    except Exception:   # noqa: BLE001 (any unreadable entry is traced anew and replaced)
+    except Exception:   # noqa: BLE001 (absent or unreadable: traced anew and replaced)
         return None

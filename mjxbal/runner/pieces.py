@@ -28,6 +28,19 @@ def split_blocks(n: int, size: int) -> list[tuple[int, int]]:
     return [(i, min(i + size, n)) for i in range(0, n, size)]
 
 
+def _trace_and_compile(fn: Callable[..., Any], args: tuple) -> tuple[Any, dict[str, float]]:
+    """`jax.jit(fn)` traced, lowered and compiled for `args`, and each phase's seconds."""
+    t0 = time.perf_counter()
+    traced = jax.jit(fn).trace(*args)
+    t1 = time.perf_counter()
+    lowered = traced.lower()
+    t2 = time.perf_counter()
+    compiled = lowered.compile()
+    t3 = time.perf_counter()
+    return compiled, {"trace_s": round(t1 - t0, 2), "lower_s": round(t2 - t1, 2),
+                      "compile_s": round(t3 - t2, 2)}
+
+
 class Runner:
     """Runs pieces with a `Checkpoint` (or none: nothing saved, nothing resumed) and
     adds up the seconds spent compiling and running."""
@@ -59,23 +72,14 @@ class Runner:
         `programs[what]`; XLA's compile is the part the persistent cache can skip, and
         with a `store` the tracing and lowering are loaded from an earlier run's)."""
         what = self.prefix + what
+        t0 = time.perf_counter()
         if self.store is not None and storable(args):
             compiled, phases = self.store.compile(fn, args, what)
-            barrier(what)
-            self.compile_s += sum(v for v in phases.values() if not isinstance(v, bool))
-            self.programs[what] = phases
-            return compiled
-        t0 = time.perf_counter()
-        traced = jax.jit(fn).trace(*args)
-        t1 = time.perf_counter()
-        lowered = traced.lower()
-        t2 = time.perf_counter()
-        compiled = lowered.compile()
+        else:
+            compiled, phases = _trace_and_compile(fn, args)
         barrier(what)   # every process compiled: none waits in a collective for another
-        t3 = time.perf_counter()
-        self.compile_s += t3 - t0
-        self.programs[what] = {"trace_s": round(t1 - t0, 2), "lower_s": round(t2 - t1, 2),
-                               "compile_s": round(t3 - t2, 2)}
+        self.compile_s += time.perf_counter() - t0
+        self.programs[what] = phases
         return compiled
 
     def _done(self, name: str) -> dict[str, Any]:
