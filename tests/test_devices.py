@@ -39,8 +39,8 @@ SCRIPT = textwrap.dedent("""
         for k in want:
             np.testing.assert_array_equal(got[k], want[k])
 
-    run = functools.partial(dqn_loop.train_dqn, PENDULUM, FAST, task=TASK,
-                            num_steps=400, max_episodes=50)
+    run = lambda key, eps0: dqn_loop.train_dqn(PENDULUM, FAST, key, TASK, num_steps=400,  # noqa: E731
+                                               max_episodes=50, eps0=eps0)
     dqn = lambda d: jax.jit(sharded_vmap(run, 4, d))(jax.random.split(jax.random.key(0), 3),
                                                      jnp.ones(3))
     r1, r2 = dqn(1), dqn(2)

@@ -8,46 +8,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from toy_pendulum import ENV, TASK
 
 from mjxbal.agents import dqn
 from mjxbal.agents.dqn import DQNConfig
-from mjxbal.envs.contract import State
 from mjxbal.loops.dqn import greedy_rollout, train_dqn
 
-
-class Pendulum:
-    """Inverted pendulum balanced by a torque of -u or +u: theta'' = (g/l) sin(theta)
-    + u (2a - 1), semi-implicit Euler at dt 0.05, reward -|theta|, a fall past 0.5 rad,
-    200 steps at most. `data` is (theta, omega), which is also the observation."""
-
-    num_actions = 2
-    observation_size = 2
-    max_steps = 200
-    dt = 0.05
-
-    def _state(self, x, reward, step):
-        failed = (jnp.abs(x[0]) > 0.5).astype(jnp.float32)
-        done = jnp.maximum(failed, (step >= self.max_steps).astype(jnp.float32))
-        return State(data=x, obs=x, reward=jnp.asarray(reward, jnp.float32), done=done,
-                     failed=failed, nonfinite=jnp.zeros((), jnp.float32), step=step)
-
-    def default_task(self):
-        return TASK
-
-    def reset(self, key, task):
-        theta = jax.random.uniform(key, (), minval=-0.05, maxval=0.05)
-        return self._state(jnp.stack([theta, 0.0]), 0.0, jnp.zeros((), jnp.int32))
-
-    def step(self, state, action, task):
-        theta, omega = state.data
-        accel = task["g_over_l"] * jnp.sin(theta) + task["u"] * (2.0 * action - 1.0)
-        omega = omega + self.dt * accel
-        theta = theta + self.dt * omega
-        return self._state(jnp.stack([theta, omega]), -jnp.abs(theta), state.step + 1)
-
-
-TASK = {"g_over_l": jnp.float32(9.8), "u": jnp.float32(10.0)}
-ENV = Pendulum()
 # Learns in ~1500 steps on every seed tried; gamma 0.95 does not (see test_learns).
 FAST = DQNConfig(min_replay=100, gamma=0.618, bellman_blend=1.0, buffer_size=5000)
 LEARN_STEPS = 3000
@@ -72,8 +38,8 @@ def greedy_lengths():
 @pytest.fixture(scope="module")
 def learned():
     """Four seeds trained at once, for LEARN_STEPS steps (the episode cap not reached)."""
-    train = functools.partial(train_dqn, ENV, FAST, task=TASK,
-                              num_steps=LEARN_STEPS, max_episodes=1000)
+    train = lambda key, eps0: train_dqn(ENV, FAST, key, TASK, LEARN_STEPS,  # noqa: E731
+                                        max_episodes=1000, eps0=eps0)
     return jax.jit(jax.vmap(train))(jax.random.split(jax.random.key(0), 4), jnp.ones(4))
 
 
@@ -105,8 +71,8 @@ def test_learns_to_balance(learned, greedy_lengths):
 def capped():
     """Two runs with one key and two eps0, stopped by a 30-episode cap, plus the second
     run alone; snapshot 10**6 is never reached."""
-    train = functools.partial(train_dqn, ENV, FAST, task=TASK, num_steps=1500,
-                              max_episodes=30, snapshot_steps=(50, 200, 10**6))
+    train = lambda key, eps0: train_dqn(ENV, FAST, key, TASK, 1500, 30, eps0,  # noqa: E731
+                                        snapshot_steps=(50, 200, 10**6))
     key = jax.random.key(3)
     eps0 = jnp.array([1.0, 0.2])
     batch = jax.jit(jax.vmap(train))(jnp.stack([key, key]), eps0)
@@ -152,8 +118,8 @@ def test_vmapped_row_equals_run_alone(capped):
 def test_variants_trace():
     """Double DQN and bootstrapping at the time cap trace (shapes only, no compile)."""
     config = DQNConfig(double_dqn=True, terminal_on_timeout=False, min_replay=10)
-    train = functools.partial(train_dqn, ENV, config, task=TASK, num_steps=20,
-                              max_episodes=5, snapshot_steps=())
+    train = lambda key, eps0: train_dqn(ENV, config, key, TASK, 20, 5, eps0,  # noqa: E731
+                                        snapshot_steps=())
     run = jax.eval_shape(jax.vmap(train), jax.random.split(jax.random.key(0), 3),
                          jnp.ones(3))
     assert run.episode_lengths.shape == (3, 5) and run.snapshot_reached.shape == (3, 0)
@@ -298,8 +264,7 @@ def test_segments_and_hyper_rows_give_the_same_run(capped):
     snaps = (50, 200, 10**6)
     hp = jax.vmap(lambda e, g: dqn.hyper(FAST, e, gamma=g))(jnp.array([0.2, 0.2]),
                                                             jnp.array([FAST.gamma, 0.9]))
-    start = jax.vmap(functools.partial(train_start, ENV, FAST, task=TASK,
-                                       max_episodes=30, snapshot_steps=snaps))
+    start = jax.vmap(lambda k, h: train_start(ENV, FAST, k, TASK, 30, h, snaps))
     seg = jax.jit(jax.vmap(functools.partial(train_segment, ENV, FAST, task=TASK,
                                              num_steps=500, max_episodes=30,
                                              snapshot_steps=snaps)))
@@ -314,6 +279,28 @@ def test_segments_and_hyper_rows_give_the_same_run(capped):
                     strict=True):
         np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6)
     assert not np.array_equal(runs.episode_lengths[0], runs.episode_lengths[1])
+
+
+@pytest.mark.timeout(120)
+def test_progress_hook_reports_the_same_run(capped):
+    """With a progress hook the run goes in jitted segments, reported after each, and is
+    the run without one (the capped fixture's second row, run alone)."""
+    _, alone = capped
+    seen = []
+    run = train_dqn(ENV, FAST, jax.random.key(3), TASK, 1500, 30, jnp.float32(0.2),
+                    snapshot_steps=(50, 200, 10**6), progress_every=500,
+                    progress_fn=lambda step, metrics: seen.append((step, metrics)))
+    assert [step for step, _ in seen] == [500, 1000, 1500]
+    steps = [m["env_steps"] for _, m in seen]
+    assert steps == sorted(steps) and seen[-1][1]["episodes"] == 30.0
+    assert 0.0 < seen[-1][1]["failure_rate"] <= 1.0
+    np.testing.assert_array_equal(run.episode_lengths, alone.episode_lengths)
+    for a, b in zip(jax.tree.leaves(run.online_params), jax.tree.leaves(alone.online_params),
+                    strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6)
+    with pytest.raises(ValueError, match="outside jax.jit"):
+        jax.jit(lambda k: train_dqn(ENV, FAST, k, TASK, 10, 2, progress_fn=print))(
+            jax.random.key(0))
 
 
 def _feeder(config, seed=0):

@@ -122,3 +122,26 @@ def test_sequential_step_is_n_updates_in_a_row_toward_one_target():
     untouched = np.asarray(q0).copy()
     untouched[0, 1] = float(seq[0, 1])
     np.testing.assert_array_equal(np.asarray(seq), untouched)
+
+
+def test_train_q_progress_hook_reports_the_same_run():
+    """`train_q` with a progress hook runs in jitted segments, reports after each, and
+    returns the table of the whole run jitted as one program (a toy pendulum)."""
+    from toy_pendulum import ENV, TASK
+
+    from mjxbal.loops import qlearning as loop
+
+    disc = Discretiser.make(jnp.array([-0.5, -2.0]), jnp.array([0.5, 2.0]), bins=3)
+    cfg = QLearningConfig(epsilon=0.2)
+    args = (ENV, disc, cfg, jax.random.PRNGKey(4), lambda k: TASK)
+    whole = jax.jit(lambda: loop.train_q(*args, num_envs=4, num_steps=120))()
+    seen = []
+    q, stats = loop.train_q(*args, num_envs=4, num_steps=120, progress_every=50,
+                            progress_fn=lambda step, m: seen.append((step, m)))
+    assert [step for step, _ in seen] == [50, 100, 120]
+    assert [m["env_steps"] for _, m in seen] == [200.0, 400.0, 480.0]
+    assert seen[-1][1]["episodes"] == float(stats.episodes) > 0
+    np.testing.assert_array_equal(np.asarray(q), np.asarray(whole[0]))
+    assert float(np.abs(np.asarray(q)).sum()) > 0
+    with pytest.raises(ValueError, match="progress_every"):
+        loop.train_q(*args, num_envs=4, num_steps=10, progress_every=0, progress_fn=print)

@@ -10,8 +10,8 @@ vmapped over seeds and `eps0` each see exactly `max_episodes` episodes although 
 episodes differ in length. Close over or mark static `env`, `config`,
 `num_steps`, `max_episodes` and `snapshot_steps` to jit; vmap over `key` and `eps0`:
 
-    train = functools.partial(train_dqn, env, config, task=env.default_task(),
-                              num_steps=5000, max_episodes=300)
+    train = lambda key, eps0: train_dqn(env, config, key, None, num_steps=5000,
+                                        max_episodes=300, eps0=eps0)
     runs = jax.jit(jax.vmap(train))(jax.random.split(key, 4), jnp.array([1., 1., .5, .5]))
 """
 from __future__ import annotations
@@ -29,6 +29,7 @@ from mjxbal.agents.dqn import DQNConfig, DQNState
 from mjxbal.batching import sharded_vmap, tree_where
 from mjxbal.envs.contract import Env
 from mjxbal.loops.autoreset import auto_reset
+from mjxbal.loops.progress import ProgressFn, floats, refuse_traced, segments
 from mjxbal.loops.rollout import Policy, Trace, memoryless, rollout
 
 
@@ -107,8 +108,8 @@ def _train_step(env: Env, config: DQNConfig, task: Any, snap_at: jax.Array,
                      last_loss=last_loss)
 
 
-def train_start(env: Env, config: DQNConfig, key: jax.Array, eps0: Any, task: Any,
-                max_episodes: int, snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> TrainCarry:
+def train_start(env: Env, config: DQNConfig, key: jax.Array, task: Any, max_episodes: int,
+                eps0: Any = 1.0, snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> TrainCarry:
     """A fresh learner at the start of its first episode. `eps0` is a `dqn.Hyper` or
     the exploration rate of episode 0 (every other hyperparameter from `config`)."""
     k_env, k_agent, k_loop = jax.random.split(key, 3)
@@ -160,17 +161,49 @@ def train_result(carry: TrainCarry, snapshot_steps: tuple[int, ...] = SNAPSHOT_S
                   snapshot_reached=reached, snapshot_steps=tuple(snapshot_steps))
 
 
-def train_dqn(env: Env, config: DQNConfig, key: jax.Array, eps0: Any, task: Any,
-              num_steps: int, max_episodes: int,
-              snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> DQNRun:
-    """Train a fresh DQN on `env` (with `task`, the same every episode) for `num_steps`
-    control steps or until `max_episodes` episodes have ended, whichever comes first;
-    later steps are masked no-ops. Jittable with everything but `key`, `eps0` and
-    `task` static; vmappable over `key` and `eps0` (a number or a
-    `dqn.Hyper`). The same as `train_start`, then `train_segment`s, then `train_result`."""
-    carry = train_start(env, config, key, eps0, task, max_episodes, snapshot_steps)
-    carry = train_segment(env, config, carry, task, num_steps, max_episodes, snapshot_steps)
+def train_dqn(env: Env, config: DQNConfig, key: jax.Array, task: Any, num_steps: int,
+              max_episodes: int, eps0: Any = 1.0,
+              snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS,
+              progress_fn: ProgressFn | None = None,
+              progress_every: int | None = None) -> DQNRun:
+    """Train a fresh DQN on `env` (with `task`, the same every episode; None: the env's
+    default) for `num_steps` control steps or until `max_episodes` episodes have ended,
+    whichever comes first; later steps are masked no-ops. Jittable with everything but
+    `key`, `task` and `eps0` static; vmappable over `key` and `eps0` (a number or a
+    `dqn.Hyper`). The same as `train_start`, then `train_segment`s, then `train_result`.
+    With `progress_fn(step, metrics)` (brax's hook; metrics from `summary`) call it
+    outside jit: it jits segments of `progress_every` control steps (default a tenth)
+    and reports after each, the same run bit for bit (steps draw keys by index)."""
+    carry_of = functools.partial(train_start, env, config, max_episodes=max_episodes,
+                                 snapshot_steps=snapshot_steps)
+    segment = functools.partial(train_segment, env, config, max_episodes=max_episodes,
+                                snapshot_steps=snapshot_steps)
+    if progress_fn is None:
+        carry = carry_of(key, task, eps0=eps0)
+        carry = segment(carry, task, num_steps=num_steps)
+        return train_result(carry, snapshot_steps)
+    refuse_traced((key, eps0), "train_dqn")
+    ranges = list(segments(num_steps, progress_every))
+    carry = jax.jit(lambda k, t, e: carry_of(k, t, eps0=e))(key, task, eps0)
+    runs = {}
+    for start, stop in ranges:
+        if stop - start not in runs:    # one compile per segment length
+            runs[stop - start] = jax.jit(functools.partial(segment, num_steps=stop - start))
+        carry = runs[stop - start](carry, task)
+        progress_fn(stop, floats(summary(carry)))
     return train_result(carry, snapshot_steps)
+
+
+def summary(carry: TrainCarry) -> dict[str, jax.Array]:
+    """A run's totals as the progress hook reports them: env steps, episodes ended, the
+    failure rate and mean length of those episodes (NaN before the first), the last loss."""
+    done = carry.episodes_done
+    ended = jnp.arange(carry.lengths.shape[0]) < done
+    count = jnp.where(done > 0, done, jnp.nan)
+    return {"env_steps": carry.env_steps, "episodes": done,
+            "failure_rate": jnp.where(ended, carry.failed, 0.0).sum() / count,
+            "mean_length": jnp.where(ended, carry.lengths, 0).sum() / count,
+            "loss": carry.last_loss}
 
 
 def greedy_policy(config: DQNConfig, params: Any) -> Policy:
@@ -190,8 +223,9 @@ def group_start(env: Env, config: DQNConfig, task: Any, max_episodes: int, rows:
                 devices: int = 0, snapshot_steps: tuple[int, ...] = SNAPSHOT_STEPS) -> Any:
     """A function (keys (rows,), hypers: a batched `dqn.Hyper`) -> the batched carry of
     `rows` fresh runs, spread over `devices` JAX devices (0: all)."""
-    one = functools.partial(train_start, env, config, task=task, max_episodes=max_episodes,
-                            snapshot_steps=snapshot_steps)
+    def one(key: jax.Array, hyper: Any) -> TrainCarry:
+        return train_start(env, config, key, task, max_episodes, hyper, snapshot_steps)
+
     return sharded_vmap(one, rows, devices)
 
 

@@ -19,6 +19,7 @@ from mjxbal.agents.qlearning import QLearningConfig
 from mjxbal.batching import DEFAULT_CHUNK, on_every_device, sharded_vmap
 from mjxbal.envs.contract import Env, Mirrored
 from mjxbal.loops.autoreset import auto_reset
+from mjxbal.loops.progress import ProgressFn, floats, refuse_traced, segments
 from mjxbal.loops.rollout import Policy, Trace, constant, either, memoryless, rollout
 
 TaskFn = Callable[[jax.Array], Any]  # key -> a fresh episode's task
@@ -85,6 +86,15 @@ def train_segment(env: Env, disc: Discretiser, config: QLearningConfig, carry: T
     symmetry of the robot), every transition also updates the table as its mirror image.
     The env steps are spread over `devices` JAX devices (0: all); the table update sees
     every env's transition, in env order."""
+    return train_steps(env, disc, config, carry, jax.random.split(key, num_steps), task_fn,
+                       chunk_size, mirror, devices)
+
+
+def train_steps(env: Env, disc: Discretiser, config: QLearningConfig, carry: TrainCarry,
+                step_keys: jax.Array, task_fn: TaskFn, chunk_size: int = DEFAULT_CHUNK,
+                mirror: bool = True, devices: int = 0) -> TrainCarry:
+    """`train_segment` with its per-step keys given (one per control step): any split
+    of a run's keys into consecutive pieces gives the run of the whole."""
     num_envs = carry.ret.shape[0]
     step_all = sharded_vmap(env.step, chunk_size, devices)
     use_mirror = mirror and isinstance(env, Mirrored)
@@ -122,25 +132,49 @@ def train_segment(env: Env, disc: Discretiser, config: QLearningConfig, carry: T
             nxt, reset_keys, c.task, new_task)
         return TrainCarry(q=q, state=state, task=task, ret=ret, stats=stats), None
 
-    carry, _ = jax.lax.scan(body, carry, jax.random.split(key, num_steps))
+    carry, _ = jax.lax.scan(body, carry, step_keys)
     return carry
+
+
+def summary(stats: TrainStats) -> dict[str, jax.Array]:
+    """A run's totals as the progress hook reports them (`failure_rate` and
+    `mean_return` over the episodes ended so far; NaN before the first)."""
+    ended = jnp.where(stats.episodes > 0, stats.episodes, jnp.nan)
+    return {"env_steps": stats.env_steps, "episodes": stats.episodes,
+            "failure_rate": stats.failures / ended, "mean_return": stats.return_sum / ended}
 
 
 def train_q(env: Env, disc: Discretiser, config: QLearningConfig, key: jax.Array,
             task_fn: TaskFn, num_envs: int, num_steps: int,
             q: jax.Array | None = None, chunk_size: int = DEFAULT_CHUNK,
-            mirror: bool = True, q_init: float = 0.0,
-            devices: int = 0) -> tuple[jax.Array, TrainStats]:
+            mirror: bool = True, q_init: float = 0.0, devices: int = 0,
+            progress_fn: ProgressFn | None = None,
+            progress_every: int | None = None) -> tuple[jax.Array, TrainStats]:
     """Q-learning with `num_envs` envs acting in parallel on one shared Q-table for
     `num_steps` control steps each (`train_init` then one `train_segment`).
 
     Returns the Q-table and run totals. Jit it with `env`, `disc`, `task_fn`,
-    `num_envs`, `num_steps` and `chunk_size` static (close over them).
+    `num_envs`, `num_steps` and `chunk_size` static (close over them). With
+    `progress_fn(step, metrics)` (brax's hook; metrics from `summary`) call it outside
+    jit instead: it jits its own segments of `progress_every` control steps (default a
+    tenth) and reports after each; the result is the same run's, bit for bit.
     """
     k_init, k_loop = jax.random.split(key)
-    carry = train_init(env, disc, k_init, task_fn, num_envs, q, q_init)
-    carry = train_segment(env, disc, config, carry, k_loop, task_fn, num_steps,
-                          chunk_size, mirror, devices)
+    if progress_fn is None:
+        carry = train_init(env, disc, k_init, task_fn, num_envs, q, q_init)
+        carry = train_segment(env, disc, config, carry, k_loop, task_fn, num_steps,
+                              chunk_size, mirror, devices)
+        return carry.q, carry.stats
+    refuse_traced(key, "train_q")
+    ranges = list(segments(num_steps, progress_every))  # checks the period first
+    carry = jax.jit(lambda k, q0: train_init(env, disc, k, task_fn, num_envs, q0, q_init))(
+        k_init, q)
+    run = jax.jit(lambda c, ks: train_steps(env, disc, config, c, ks, task_fn, chunk_size,
+                                            mirror, devices))
+    step_keys = jax.random.split(k_loop, num_steps)
+    for start, stop in ranges:
+        carry = run(carry, step_keys[start:stop])
+        progress_fn(stop, floats(summary(carry.stats)))
     return carry.q, carry.stats
 
 
@@ -155,8 +189,8 @@ def table_or_baseline(q: jax.Array, disc: Discretiser, use_q: jax.Array) -> Poli
     return either(use_q, greedy_policy(q, disc), constant(0))
 
 
-def evaluate(env: Env, disc: Discretiser, q: jax.Array, use_q: jax.Array, tasks: Any,
-             key: jax.Array, q_per_row: bool = False,
+def evaluate(env: Env, disc: Discretiser, q: jax.Array, use_q: jax.Array, key: jax.Array,
+             tasks: Any, q_per_row: bool = False,
              chunk_size: int = DEFAULT_CHUNK, devices: int = 0) -> Trace:
     """One `env.max_steps` episode of `table_or_baseline` for every row of the batched
     `tasks`, spread over `devices` JAX devices (0: all), `chunk_size` rows at a time on

@@ -8,7 +8,11 @@ state is the state the episode ended in.
 
 `recording(fn)` makes every rollout traced inside it also keep `fn(state)` per control
 step (`Trace.frames`): a clip replays what the sweep's own compiled code computed,
-without each robot's evaluation having to pass a recorder down."""
+without each robot's evaluation having to pass a recorder down. With `past_end` the
+recorded physics runs on after the episode's end (the policy still acting), so a clip
+shows what the failure test saw coming; the trace's outcome is the frozen episode's,
+as without it. `rollout(..., keep_frames=True)` records `physics_frame`, what
+`mjxbal.render.trajectory` draws."""
 from __future__ import annotations
 
 import contextlib
@@ -56,14 +60,23 @@ def either(flag: jax.Array, when_true: Policy, when_false: Policy) -> Policy:
     return Policy(act=act, init=lambda obs: (when_true.init(obs), when_false.init(obs)))
 
 
-_RECORDERS: list[Callable[[Any], Any]] = []
+_RECORDERS: list[tuple[Callable[[Any], Any], bool]] = []
+
+
+def physics_frame(state: Any) -> dict[str, jax.Array]:
+    """What a drawing of an env state needs: time, qpos, mocap poses and the force
+    applied to each body (the push)."""
+    d = state.data
+    return {"time": d.time, "qpos": d.qpos, "mocap_pos": d.mocap_pos,
+            "mocap_quat": d.mocap_quat, "force": d.xfrc_applied[:, :3]}
 
 
 @contextlib.contextmanager
-def recording(record: Callable[[Any], Any]) -> Iterator[None]:
+def recording(record: Callable[[Any], Any], past_end: bool = False) -> Iterator[None]:
     """While tracing inside this context, rollouts keep `record(state)` of the state
-    before each control step in `Trace.frames` (leading axis: the step)."""
-    _RECORDERS.append(record)
+    before each control step in `Trace.frames` (leading axis: the step); with
+    `past_end`, of a copy of the episode that runs on after it has ended."""
+    _RECORDERS.append((record, past_end))
     try:
         yield
     finally:
@@ -93,28 +106,38 @@ class Trace:
         return 1.0 - self.failed
 
 
-def rollout(env: Env, policy: Policy, key: jax.Array, task: Any, num_steps: int,
-            keep_steps: bool = False) -> Trace:
-    """`num_steps` control steps of `policy` from `env.reset(key, task)`, without
-    restarting after the episode ends. The policy's keys are drawn from `key` too."""
+def rollout(env: Env, policy: Policy, key: jax.Array, task: Any = None,
+            num_steps: int | None = None, keep_steps: bool = False,
+            keep_frames: bool = False) -> Trace:
+    """`num_steps` control steps (default `env.max_steps`) of `policy` from
+    `env.reset(key, task)` (task None: the env's default), without restarting after the
+    episode ends. The policy's keys are drawn from `key` too. `keep_frames` records
+    `physics_frame` per step, as `recording(physics_frame, past_end=True)` does."""
+    num_steps = env.max_steps if num_steps is None else num_steps
+    record, past_end = ((physics_frame, True) if keep_frames
+                        else _RECORDERS[-1] if _RECORDERS else (None, False))
     start = env.reset(key, task)
     k_policy = jax.random.fold_in(key, 1)
-    record = _RECORDERS[-1] if _RECORDERS else None
 
     def body(carry, t):
-        s, memory, ret = carry
-        action, new_memory = policy.act(memory, s.obs, jax.random.fold_in(k_policy, t))
+        s, running, memory, ret = carry
+        seen_state = running if past_end else s
+        # While the episode runs `running` is `s`; after, the policy drives the copy.
+        action, new_memory = policy.act(memory, seen_state.obs, jax.random.fold_in(k_policy, t))
         live = s.done <= 0
-        nxt = tree_where(live, env.step(s, action, task), s)
+        stepped = env.step(seen_state, action, task)
+        nxt = tree_where(live, stepped, s)
         ret = ret + jnp.where(live, nxt.reward, 0.0)
         seen = (s.obs, action, live.astype(jnp.float32)) if keep_steps else None
-        return (nxt, new_memory, ret), (seen, record(s) if record else None)
+        frame = record(seen_state) if record else None
+        return (nxt, stepped if past_end else (), new_memory, ret), (seen, frame)
 
     memory = policy.init(start.obs)
     first_action, _ = policy.act(memory, start.obs, k_policy)
-    carry = tied((start, memory, jnp.zeros((), jnp.float32)), (start, task, key, first_action))
-    (final, _, ret), (seen, frames) = jax.lax.scan(body, carry,
-                                                   jnp.arange(num_steps, dtype=jnp.int32))
+    carry = tied((start, start if past_end else (), memory, jnp.zeros((), jnp.float32)),
+                 (start, task, key, first_action))
+    (final, _, _, ret), (seen, frames) = jax.lax.scan(body, carry,
+                                                      jnp.arange(num_steps, dtype=jnp.int32))
     ended = final.done > 0
     obs, actions, alive = seen if keep_steps else (None, None, None)
     return Trace(end_step=jnp.where(ended, final.step, num_steps).astype(jnp.int32),

@@ -21,5 +21,5 @@ def training_loop(batch: int, n_control: int, chunk: int, devices: int
     env = envs.make("nao")
     one = partial(dqn_loop.train_dqn, env, DQNConfig(), task=env.default_task(),
                   num_steps=n_control, max_episodes=10_000)
-    runs = sharded_vmap(lambda k, e: one(k, e).env_steps, chunk, devices)
+    runs = sharded_vmap(lambda k, e: one(k, eps0=e).env_steps, chunk, devices)
     return (lambda key: runs(jax.random.split(key, batch), jnp.ones(batch))), env
