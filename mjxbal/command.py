@@ -240,4 +240,6 @@ def start_jax(requested_devices: int, compile_cache: bool = True,
     n_dev = devices.start(requested_devices, cores)
     if compile_cache:
         cache.enable()
+    else:
+        cache.keep_off()
     return n_dev

@@ -40,11 +40,39 @@ def cache_dir(base: str | None = None) -> str:
     return os.path.join(base, host_tag())
 
 
+OFF_VARIABLE = "MJXBAL_COMPILE_CACHE"   # set to 0: library use leaves the cache off
+_decided = False                        # a command line (or the user) chose already
+
+
 def enable(base: str | None = None, min_compile_secs: float = 1.0) -> str:
     """Turn on jax's persistent compilation cache in `cache_dir(base)`; returns it."""
     import jax
 
+    global _decided
+    _decided = True
     path = cache_dir(base)
     jax.config.update("jax_compilation_cache_dir", path)
     jax.config.update("jax_persistent_cache_min_compile_time_secs", min_compile_secs)
     return path
+
+
+def keep_off() -> None:
+    """Leave the cache off for this process (a command that measures compiling), even
+    when a library call would otherwise turn it on."""
+    global _decided
+    _decided = True
+
+
+def enable_for_library() -> str | None:
+    """The cache for code that uses mjxbal as a library (`mjxbal.make`), so that a
+    second run of the same script skips XLA's compiles: on, in `cache_dir()`, unless
+    MJXBAL_COMPILE_CACHE=0, a command line decided already, or jax was given a cache folder
+    of the user's own (kept). Returns the folder in use, or None."""
+    import jax
+
+    if _decided or os.environ.get(OFF_VARIABLE, "1") == "0":
+        return None
+    own = jax.config.jax_compilation_cache_dir
+    if own:
+        return own
+    return enable()

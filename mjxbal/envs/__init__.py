@@ -23,7 +23,12 @@ devices.exact_arithmetic()   # rows the same bits at any batch width (see `devic
 
 def make(name: str, **config: Any) -> Any:
     """Build env `name` (see `mjxbal.registry.env_names()`); keyword arguments override
-    its config's fields, e.g. `make("ars", episode_time=3.0)`."""
+    its config's fields, e.g. `make("ars", episode_time=3.0)`. Turns on the persistent
+    compile cache for library use (`compile_cache.enable_for_library`: a second run of
+    a script skips XLA's compiles; MJXBAL_COMPILE_CACHE=0 leaves it off)."""
+    from mjxbal import compile_cache
+
+    compile_cache.enable_for_library()
     return registry.make(name, **config)
 
 
@@ -36,5 +41,3 @@ def __getattr__(name: str) -> Any:
         return getattr(contract, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
-
-__all__ = ["Box", "Discrete", "Env", "PushTask", "State", "make"]

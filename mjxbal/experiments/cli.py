@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
+import sys
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -12,6 +13,17 @@ from typing import Any
 from mjxbal import command, robots
 
 PROG = "python -m mjxbal.experiments"
+
+
+def overview() -> argparse.ArgumentParser:
+    """The help shown without a robot: which robots have experiments, and how to get
+    one robot's own flags."""
+    p = command.OneLineParser(prog=PROG, description="Reproduce a paper's figures (PNG) and "
+                              "numbers (CSV/JSON). Each robot has its own settings: "
+                              f"`{PROG} ROBOT --help` lists them.")
+    p.add_argument("robot", choices=robots.with_job("study_settings"),
+                   help="whose paper to reproduce")
+    return p
 
 
 def _robot(argv: Sequence[str] | None) -> str:
@@ -73,6 +85,10 @@ def run_study(robot: str, settings: Any, args: argparse.Namespace, log: command.
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    words = list(sys.argv[1:] if argv is None else argv)
+    if words and words[0] in ("-h", "--help"):
+        overview().print_help()
+        return 0
     try:
         robot, args, settings = checked(argv)
     except command.UsageError as e:
