@@ -115,3 +115,28 @@ def test_no_gl_names_mujoco_gl(tmp_path):
     r = run_render("--direction", "0", "--from", str(sweep), env={"MUJOCO_GL": "osmesa"})
     lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
     assert r.returncode == 2 and len(lines) == 1 and "MUJOCO_GL" in lines[0], r.stderr
+
+
+def test_trajectory_draws_a_rollout_past_its_end(models, tmp_path):
+    """`render.trajectory` draws a recorded rollout whole, the panel still moving after
+    the failure test fired (the run-on recording), and refuses a trace without frames."""
+    import types
+
+    import jax.numpy as jnp
+
+    from mjxbal.loops.rollout import Trace
+    from mjxbal.render import trajectory
+
+    model = models["ars"]
+    ep = scripted(model, True)
+    frames_ = {"time": ep.time, "qpos": ep.qpos, "mocap_pos": ep.mocap_pos,
+               "mocap_quat": ep.mocap_quat, "force": ep.force}
+    trace = Trace(end_step=jnp.int32(3), failed=jnp.float32(1), nonfinite=jnp.float32(0),
+                  episode_return=jnp.float32(0), metrics={}, frames=frames_)
+    env = types.SimpleNamespace(mj_model=model, name="ars")
+    shots = trajectory(env, trace, str(tmp_path / "run.gif"), fps=25.0, size=(160, 128))
+    assert len(shots) == N and len(video.read(str(tmp_path / "run.gif"))) == N
+    after = [np.abs(shots[i].astype(int) - shots[i + 1].astype(int)).mean() for i in (5, 7)]
+    assert min(after) > 0.1, "the robot moves on after the failure test fired"
+    with pytest.raises(ValueError, match="keep_frames"):
+        trajectory(env, trace.replace(frames=None))

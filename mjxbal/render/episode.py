@@ -1,6 +1,7 @@
 """The episodes a clip shows: one cell of a finished sweep, evaluated again by the
 sweep's own compiled code (its `SweepSpec.evaluate_cell`, with the cell's own key), with
-the physics state recorded per control step, for every controller at once."""
+the physics state recorded per control step, for every controller at once, and run on
+past each episode's end so that a clip shows what the failure test saw coming."""
 from __future__ import annotations
 
 import dataclasses
@@ -65,18 +66,20 @@ def load(robot: str, json_path: str) -> Sweep:
     return Sweep(robot, spec, settings, saved.load(npz))
 
 
-def _record(state: Any) -> dict[str, jax.Array]:
-    d = state.data
-    return {"time": d.time, "qpos": d.qpos, "mocap_pos": d.mocap_pos,
-            "mocap_quat": d.mocap_quat, "force": d.xfrc_applied[:, :3]}
-
-
-def _episode(trace: Any, label: str, learner: int | None) -> Episode:
+def episode_of(trace: Any, label: str, learner: int | None = None) -> Episode:
+    """The drawable episode of a rollout recorded with `rollout.physics_frame` (row
+    `learner` of a stacked trace): its end is where the trace says the episode ended,
+    whether or not the recording ran on past it; a frame whose physics went non-finite
+    repeats the last finite one."""
     take = (lambda x: np.asarray(x)) if learner is None else (lambda x: np.asarray(x)[learner])
     f = {k: take(v) for k, v in trace.frames.items()}
+    finite = np.isfinite(f["qpos"]).all(axis=1)
+    keep = np.maximum.accumulate(np.where(finite, np.arange(finite.size), 0))
+    f = {k: v[keep] for k, v in f.items()}
     t = f["time"] - f["time"][0]
-    moving = np.flatnonzero(np.diff(t) > 0)
-    end = float(t[moving[-1] + 1]) if moving.size else 0.0
+    end_step = int(take(trace.end_step))
+    step_dt = float(t[1] - t[0]) if t.size > 1 else 0.0
+    end = float(t[end_step]) if end_step < t.size else float(t[-1]) + step_dt
     return Episode(label, t, f["qpos"], f["mocap_pos"], f["mocap_quat"], f["force"],
                    bool(take(trace.failed) > 0.5), end)
 
@@ -150,7 +153,7 @@ def replay(sweep: Sweep, row: int, names: tuple[str, str], learner: int) -> list
     a controller with a learner axis shows learner `learner`."""
     spec, g = sweep.spec, Grid.of(sweep.settings)
     task = jax.tree.map(lambda x: x[row], g.cells)
-    with rollout.recording(_record):
+    with rollout.recording(rollout.physics_frame, past_end=True):
         fn = jax.jit(lambda sh, t, k, i: {n: spec.evaluate_cell(sh, t, k, i)[n] for n in names})
         traces = jax.device_get(fn(sweep.saved.shared, task, g.keys[row], jnp.int32(row)))
     out = []
@@ -160,5 +163,5 @@ def replay(sweep: Sweep, row: int, names: tuple[str, str], learner: int) -> list
         if stacked:
             count = np.shape(traces[name].failed)[0]
             label = f"{label.split(' (')[0]} (learner {learner + 1} of {count})"
-        out.append(_episode(traces[name], label, learner if stacked else None))
+        out.append(episode_of(traces[name], label, learner if stacked else None))
     return out

@@ -1,9 +1,11 @@
 """Drawing a clip: each recorded state replayed into a native `MjData` (kinematics only),
 drawn by MuJoCo's own `mujoco.Renderer` from a camera that follows the robot side-on to
-the push, with the push drawn as an arrow while it acts; the controllers' panels side by
-side under a caption. `MUJOCO_GL` picks the GL back end (egl or osmesa headless)."""
+the push, with the push drawn as an arrow while it acts and a grid fixed to the floor
+(so that motion reads against it); the controllers' panels side by side under a
+caption. `MUJOCO_GL` picks the GL back end (egl or osmesa headless)."""
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any, Sequence
 
@@ -16,7 +18,9 @@ from mjxbal.render.episode import Episode
 ARROW_RGBA = np.array([0.9, 0.1, 0.1, 1.0], np.float32)
 CAPTION_H = 44          # px of the caption strip above the panels
 LABEL_H = 36            # px of each panel's label strip below it
-HOLD = 0.6              # s the clip goes on after the last episode has ended
+HOLD = 1.5              # s the clip goes on after the last episode has ended (drawn on)
+GRID_RGBA = np.array([0.7, 0.7, 0.75, 1.0], np.float32)
+GRID_LINES = 8          # floor lines each side of the robot, each way
 
 
 def _root_body(model: mujoco.MjModel) -> int:
@@ -77,11 +81,31 @@ class Painter:
         geom.emission = 0.7   # bright whatever the lighting
         scene.ngeom += 1
 
+    def _floor_grid(self) -> None:
+        """Lines on the floor plane z = 0 every half CoM height, fixed in the world
+        around where the camera looks (the floor itself is one flat colour)."""
+        scene, spacing = self.renderer.scene, 0.5 * self.height
+        centre = np.round(np.asarray(self.camera.lookat[:2]) / spacing) * spacing
+        half = GRID_LINES * spacing
+        for axis in (0, 1):
+            for i in range(-GRID_LINES, GRID_LINES + 1):
+                if scene.ngeom >= scene.maxgeom:
+                    return
+                pos = np.array([centre[0], centre[1], 0.0005])
+                pos[axis] += i * spacing
+                size = np.array([half, half, 0.0005])
+                size[axis] = 0.015 * spacing
+                mujoco.mjv_initGeom(scene.geoms[scene.ngeom], mujoco.mjtGeom.mjGEOM_BOX,
+                                    size, pos, np.eye(3).ravel(), GRID_RGBA)
+                scene.ngeom += 1
+
     def draw(self, ep: Episode, k: int) -> np.ndarray:
         """The image (height, width, 3) of episode `ep`'s recorded state `k`."""
         self._pose(ep, k)
         self._aim()
         self.renderer.update_scene(self.data, self.camera)
+        if self.root != 0:
+            self._floor_grid()
         self._arrow(ep.force[k])
         return self.renderer.render()
 
@@ -89,11 +113,41 @@ class Painter:
         self.renderer.close()
 
 
+def through_floor(model: mujoco.MjModel, ep: Episode) -> Episode:
+    """`ep` drawn no further than the first state after its end in which a geom of the
+    robot has its centre below the floor: a body that only the failure test watches
+    (no collision with the floor) would sink through it in the run-on, which is no
+    longer the physics of a fall; from there the last state above the floor is held."""
+    root = _root_body(model)
+    if root == 0:
+        return ep
+    mine = np.flatnonzero(model.body_rootid[model.geom_bodyid] == root)
+    data = mujoco.MjData(model)
+    qpos = ep.qpos.copy()
+    for k in np.flatnonzero(ep.time > ep.end_time):
+        data.qpos[:] = qpos[k]
+        mujoco.mj_kinematics(model, data)
+        if (data.geom_xpos[mine, 2] < 0.0).any():
+            qpos[k:] = qpos[k - 1]
+            break
+    return dataclasses.replace(ep, qpos=qpos)
+
+
 def _font(size: int) -> Any:
     try:
         return ImageFont.load_default(size=size)
     except TypeError:   # Pillow < 10.1: a fixed-size bitmap font
         return ImageFont.load_default()
+
+
+def _status(ep: Episode, t: float) -> tuple[str, str]:
+    """A panel's status line at time `t` and its colour: a failed episode is drawn on
+    past its failure test, which the line says from then on."""
+    if not ep.failed:
+        return "survived", "darkgreen"
+    if t < ep.end_time:
+        return "standing", "black"
+    return f"fell at t = {ep.end_time:.2f} s (its failure test); simulated on", "firebrick"
 
 
 def compose(panels: Sequence[np.ndarray], episodes: Sequence[Episode], t: float,
@@ -107,23 +161,24 @@ def compose(panels: Sequence[np.ndarray], episodes: Sequence[Episode], t: float,
     pen.text((8, 24), f"t = {t:4.2f} s", fill="dimgray", font=_font(13))
     for i, (img, ep) in enumerate(zip(panels, episodes, strict=True)):
         canvas.paste(Image.fromarray(img), (i * w, CAPTION_H))
-        status = f"fell at t = {ep.end_time:.2f} s" if ep.failed else "survived"
-        colour = ("firebrick" if t >= ep.end_time else "black") if ep.failed else "darkgreen"
+        status, colour = _status(ep, t)
         pen.text((i * w + 8, CAPTION_H + h + 2), ep.label, fill="black", font=_font(13))
         pen.text((i * w + 8, CAPTION_H + h + 18), status, fill=colour, font=_font(13))
     return np.asarray(canvas)
 
 
 def clip(model: mujoco.MjModel, episodes: Sequence[Episode], direction_deg: float,
-         title: str, fps: float, size: tuple[int, int], max_frames: int = 0) -> list[np.ndarray]:
-    """The clip's frames at `fps` until the last episode has ended, and `HOLD` s more
+         title: str, fps: float, size: tuple[int, int], max_frames: int = 0,
+         hold: float = HOLD) -> list[np.ndarray]:
+    """The clip's frames at `fps` until the last episode has ended, and `hold` s more
     (`max_frames` > 0: at most that many); each episode's latest recorded state at or
     before the frame's time."""
-    duration = min(max(ep.end_time for ep in episodes) + HOLD,
+    duration = min(max(ep.end_time for ep in episodes) + hold,
                    max(float(ep.time[-1]) for ep in episodes))
     times = np.arange(0.0, duration + 1e-9, 1.0 / fps)
     if max_frames:
         times = times[:max_frames]
+    episodes = [through_floor(model, ep) for ep in episodes]
     painters = [Painter(model, size[0], size[1], direction_deg) for _ in episodes]
     frames = []
     try:
