@@ -2,7 +2,7 @@
 
 On a CPU, JAX shows one device by default, and XLA's own intra-op threading does not
 keep every core busy with a vmapped MJX step, while each extra CPU device runs its
-share of the batch on a core of its own (README, "More devices", has the measured
+share of the batch on a core of its own (docs/speed.md, "More devices", has the measured
 speed-up). The command-line entry points therefore split the host into one CPU device
 per core before JAX starts; library users do the same with `use_cpu_cores()` right
 after `import jax`, or set it themselves. Importing this module does not import JAX.

@@ -6,7 +6,7 @@ the implicit integrator), each through `jax.scipy.linalg.cho_solve`: two batched
 triangular solves per call. For the step's small systems (one per world, 8-33 dofs) the
 forward and back substitution written out in `jnp`, with the worlds in the last axis so
 that each row operation is one vector operation across them, is the cheaper program on
-the CPU (README, "Speed"). The factorisation itself stays LAPACK's: written the same
+the CPU (docs/speed.md). The factorisation itself stays LAPACK's: written the same
 way it was slower at the step's chunk sizes, and much slower to compile.
 
 `substitution_solves()` routes `cho_solve` through `cho_solve_lower` while a physics

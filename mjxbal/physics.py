@@ -13,7 +13,7 @@ Where the model has at most `SUBSTITUTION_MAX_DOFS` dofs, every Cholesky *solve*
 step (not the factorisations) is forward and back substitution in `jnp` with the worlds
 in the SIMD lanes instead of LAPACK's batched triangular solves (`mjxbal.linalg`): faster
 for `ars` (20 dofs), even for `darwin` (26) and slower for `hoap2` (33) in the bench's
-A/B (README, "Speed"), and a few seconds more to compile.
+A/B (docs/speed.md), and a few seconds more to compile.
 
 Unrolling grows the compiled program with the iteration count, so models asking for
 more than `MAX_UNROLL` iterations keep MJX's while loop.

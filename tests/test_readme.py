@@ -1,25 +1,50 @@
-"""The README's library example runs as written, and the same seed gives the same
-Q-table bit for bit."""
+"""The README's quickstart runs as written in a fresh process; the library page's
+examples run as written, and the same seed gives the same Q-table bit for bit."""
+import os
 import pathlib
 import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
-README = pathlib.Path(__file__).resolve().parents[1] / "README.md"
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+LIBRARY = ROOT / "docs" / "library.md"
+
+
+@pytest.mark.timeout(500)
+def test_quickstart_runs_as_written(tmp_path):
+    """Make, jit, vmap, train with a progress hook, roll out and draw: the README's one
+    python block, run by a fresh interpreter in an empty folder."""
+    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+    assert len(blocks) == 1, "the README has one python block: the quickstart"
+    script = tmp_path / "quickstart.py"
+    script.write_text(blocks[0])
+    run = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True,
+                         text=True, env=os.environ | {"MUJOCO_GL": "egl"}, timeout=480)
+    assert run.returncode == 0, run.stderr[-3000:]
+    lines = run.stdout.splitlines()
+    reports = [ln for ln in lines if ln.split(" ")[0].isdigit()]
+    assert [int(ln.split(" ")[0]) for ln in reports] == list(range(6, 61, 6)), lines
+    assert "'env_steps': 960.0" in reports[-1]
+    assert any(ln.startswith("survived a 25 N·s push: ") for ln in lines), lines
+    clip = tmp_path / "ars_push.mp4"
+    assert clip.exists() and clip.stat().st_size > 10_000
 
 
 def readme_example() -> str:
-    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+    blocks = re.findall(r"```python\n(.*?)```", LIBRARY.read_text(), flags=re.S)
     examples = [b for b in blocks if "train_q" in b]
-    assert examples, "README has a python example of the library"
+    assert examples, "docs/library.md has a python example of the library"
     return examples[0]
 
 
 @pytest.mark.timeout(400)
 def test_readme_example_runs_and_is_reproducible(capsys):
     namespace: dict = {}
-    exec(compile(readme_example(), str(README), "exec"), namespace)
+    exec(compile(readme_example(), str(LIBRARY), "exec"), namespace)
     out = capsys.readouterr().out
     assert "arms held:" in out and "with ARS:" in out
     jax = namespace["jax"]
@@ -32,9 +57,9 @@ def test_readme_example_runs_and_is_reproducible(capsys):
 
 
 def _block(marker: str) -> str:
-    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+    blocks = re.findall(r"```python\n(.*?)```", LIBRARY.read_text(), flags=re.S)
     found = [b for b in blocks if marker in b]
-    assert found, f"README has a python example with {marker!r}"
+    assert found, f"docs/library.md has a python example with {marker!r}"
     return found[0]
 
 
@@ -43,7 +68,7 @@ def test_readme_env_example_runs_as_written(capsys):
     """Make an env, read its action spec and dt, jit and vmap reset/step, and get the
     one-line error for a wrong action."""
     namespace: dict = {}
-    exec(compile(_block("mjxbal.make(\"nao\")"), str(README), "exec"), namespace)
+    exec(compile(_block("mjxbal.make(\"nao\")"), str(LIBRARY), "exec"), namespace)
     out = capsys.readouterr().out.splitlines()
     assert out[0].startswith("Discrete(n=2") and "0.086" in out[0]
     assert out[1].startswith("(16, 3)")

@@ -24,7 +24,7 @@ UPDATES = ("average", "sequential")
 
 @dataclasses.dataclass(frozen=True)
 class ArsSweepSettings(GridSettings):
-    """What to sweep and how hard to train (see README, "The sweep")."""
+    """What to sweep and how hard to train (see docs/sweep.md)."""
 
     episodes: int = flag(4, "training episodes per env (shared) or per push cell (per-push)",
                          positive=True, maximum=EPISODES_MAX)

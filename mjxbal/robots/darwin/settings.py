@@ -44,7 +44,7 @@ class DarwinSweepSettings(GridSettings):
 
 @dataclasses.dataclass(frozen=True)
 class DarwinStudySettings:
-    """The paper's three experiments (README, "The darwin experiments")."""
+    """The paper's three experiments (docs/experiments.md, "The darwin experiments")."""
 
     seeds: int = flag(64, "learners (the learning curve's band is over them)", positive=True,
                       maximum=RUNS_MAX)

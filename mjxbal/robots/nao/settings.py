@@ -42,7 +42,7 @@ class NaoSweepSettings(GridSettings):
 
 @dataclasses.dataclass(frozen=True)
 class NaoStudySettings:
-    """The paper's runs and the studies past it (README, "The nao experiments")."""
+    """The paper's runs and the studies past it (docs/experiments.md, "The nao experiments")."""
 
     seeds: int = flag(32, "DQN runs per setting", positive=True, maximum=RUNS_MAX)
     episodes: int = flag(100, "training episodes per run", positive=True, maximum=EPISODES_MAX)
