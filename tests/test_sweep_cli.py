@@ -1,5 +1,6 @@
 """The sweep's command line: bad input gets one line and exit code 2; a tiny sweep
 runs end to end and writes its three files."""
+import csv
 import json
 import os
 import shutil
@@ -90,8 +91,12 @@ def rows(out):
 @pytest.mark.timeout(420)
 def test_tiny_sweep_end_to_end(tiny_full):
     out, r = tiny_full
-    for name in ("sweep.csv", "sweep.json", "polar.png"):
+    for name in ("sweep.csv", "sweep.json", "polar.png", "survival.png", "learning.png"):
         assert (out / name).stat().st_size > 0
+    with open(out / "learning.csv") as f:   # a fall fraction per training segment
+        curve = list(csv.DictReader(f))
+    assert len(curve) == 3
+    assert all(0.0 <= float(r["fraction (all learners)"]) <= 1.0 for r in curve), curve
     payload = json.loads((out / "sweep.json").read_text())
     assert payload["robot"] == "ars" and len(payload["rows"]) == 4
     row = payload["rows"][0]
@@ -261,3 +266,33 @@ def test_command_lines_check_arguments_before_importing_jax():
             "print(sorted(m for m in ('jax', 'mujoco') if m in sys.modules))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and r.stdout.strip() == "[]", r.stdout + r.stderr
+
+
+def test_figures_from_a_result():
+    """The figures every sweep writes, from a made-up result: the polar plot with a
+    dashed bound, a survival map per controller (a learner axis averaged), and the
+    learning curve and its table where the training reports one."""
+    import tempfile
+
+    from mjxbal.loops.rollout import Trace
+    from mjxbal.runner import figures
+    from mjxbal.runner.sweep import Column, LearningCurve, SweepResult
+
+    dirs, imps = np.array([0.0, 90.0, 180.0, 270.0]), np.array([1.0, 2.0, 3.0])
+    failed = lambda shape: np.random.default_rng(0).integers(0, 2, shape).astype(float)  # noqa: E731
+    trace = lambda shape: Trace(end_step=np.zeros(shape), failed=failed(shape),  # noqa: E731
+                                nonfinite=np.zeros(shape), episode_return=np.zeros(shape),
+                                metrics={})
+    curve = LearningCurve.over_learners(np.array([[3.0, 2.0, np.nan], [5.0, 4.0, 1.0]]),
+                                        "episode", "steps")
+    assert curve.series["median of 2 learners"] == [4.0, 3.0, 1.0]
+    result = SweepResult(dirs, imps, {"a": trace((4, 3)), "b": trace((4, 3, 5))},
+                         {"learning_curve": curve}, 0.0, 0.0)
+    assert figures.survival_fraction(result, "b").shape == (4, 3)
+    columns = [Column("a_impulse", [1.0, 2.0, 3.0, 2.0], polar_label="a"),
+               Column("bound", [3.0, 3.0, 3.0, 3.0], polar_label="bound", dashed=True)]
+    with tempfile.TemporaryDirectory() as out:
+        written = figures.write_all(out, "test", result, columns, {"a": "controller a"})
+        assert written == ["polar.png", "survival.png", "learning.png", "learning.csv"]
+        with open(os.path.join(out, "learning.csv")) as f:
+            assert len(list(csv.DictReader(f))) == 3

@@ -1,5 +1,6 @@
 """A sweep's outputs, built from the columns its robot declares: the printed table,
-`sweep.csv`, `sweep.json` (rows + meta) and `polar.png`, each written atomically."""
+`sweep.csv`, `sweep.json` (rows + meta) and the figures (`figures`), each written
+atomically."""
 from __future__ import annotations
 
 import dataclasses
@@ -8,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from mjxbal.files import pyplot, save_figure, write_csv, write_json
-from mjxbal.runner import saved
+from mjxbal.files import write_csv, write_json
+from mjxbal.runner import figures, saved
 from mjxbal.runner.sweep import Column, SweepResult, SweepSpec
 
 
@@ -45,30 +46,6 @@ def meta(result: SweepResult, spec: SweepSpec, settings: Any, wall_s: float,
         | counts | spec.meta(result) | {"versions": versions})
 
 
-def polar(path: str, robot: str, result: SweepResult, columns: list[Column]) -> None:
-    """One closed curve per drawn column: radius = largest impulse survived (N·s),
-    angle = push direction."""
-    plt = pyplot()
-    dirs = np.asarray(result.directions_deg)
-    theta = np.deg2rad(np.append(dirs, dirs[0]))
-    fig = plt.figure(figsize=(6, 6))
-    ax = fig.add_subplot(projection="polar")
-    for c in columns:
-        if c.polar_label:
-            r = np.asarray(c.values, float)
-            line, = ax.plot(theta, np.append(r, r[0]), marker="o", label=c.polar_label)
-            if c.band is not None:
-                lo, hi = (np.append(np.asarray(b, float), b[0]) for b in c.band)
-                ax.fill_between(theta, lo, hi, color=line.get_color(), alpha=0.2)
-    ax.set_title(f"{robot}: largest impulse survived (N·s) by push direction", pad=20)
-    ax.set_xticks(np.deg2rad(dirs))
-    ax.set_rlabel_position(112.5)
-    ax.legend(loc="lower left", bbox_to_anchor=(-0.1, -0.12))
-    fig.text(0.99, 0.01, "0° = push toward +x (forward), 90° = toward the left",
-             ha="right", fontsize=8)
-    save_figure(fig, path)
-
-
 def table(result: SweepResult, columns: list[Column], note: str) -> str:
     """The table as printed: a row per direction, the columns that have a title."""
     shown = [c for c in columns if c.title]
@@ -84,11 +61,13 @@ def table(result: SweepResult, columns: list[Column], note: str) -> str:
 
 
 def write(out_dir: str, robot: str, result: SweepResult, columns: list[Column],
-          meta_: dict[str, Any]) -> None:
-    """sweep.csv, sweep.json, polar.png and sweep.npz (for clips) under `out_dir`."""
+          meta_: dict[str, Any], labels: dict[str, str] | None = None) -> list[str]:
+    """sweep.csv, sweep.json, the figures (`figures.write_all`) and sweep.npz (for
+    clips) under `out_dir`; returns the names written."""
     table_rows = rows(result, columns)
     write_csv(os.path.join(out_dir, "sweep.csv"), table_rows)
     write_json(os.path.join(out_dir, "sweep.json"),
                {"robot": robot, "rows": table_rows, "meta": meta_})
-    polar(os.path.join(out_dir, "polar.png"), robot, result, columns)
+    drawn = figures.write_all(out_dir, robot, result, columns, labels or {})
     saved.save(os.path.join(out_dir, "sweep.npz"), result)
+    return ["sweep.csv", "sweep.json", *drawn, "sweep.npz"]

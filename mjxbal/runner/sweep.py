@@ -7,6 +7,7 @@ evaluated and which columns its table has (see `SweepSpec`)."""
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from functools import partial
 from typing import Any, Protocol
 
@@ -50,6 +51,33 @@ class Column:
     fmt: str = ".1f"
     polar_label: str | None = None
     band: tuple[list[float], list[float]] | None = None   # a drawn range (low, high)
+    dashed: bool = False          # drawn as a bound (e.g. the capture point's), not a result
+
+
+@dataclasses.dataclass(frozen=True)
+class LearningCurve:
+    """How a sweep's training went, for `learning.png` / `learning.csv`: a value per
+    point of `x` (episodes, trials, segments) for each series (a median, quartiles,
+    a rate), as a robot's `train` puts it in its summary under "learning_curve"."""
+
+    x: list[float]
+    x_label: str
+    y_label: str
+    series: dict[str, list[float]]
+
+    @classmethod
+    def over_learners(cls, values: np.ndarray, x_label: str, y_label: str,
+                      start: int = 1) -> "LearningCurve":
+        """The median and quartiles over learners of `values` (learners, points), NaN
+        where a learner has no point; x counts from `start`."""
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)   # a column with no point
+            q = np.nanpercentile(np.asarray(values, float), [50, 25, 75], axis=0)
+        n = len(values)
+        names = (f"median of {n} learners", "25th percentile", "75th percentile")
+        return cls(x=[float(start + i) for i in range(q.shape[1])], x_label=x_label,
+                   y_label=y_label,
+                   series={k: [round(float(v), 4) for v in row] for k, row in zip(names, q, strict=True)})
 
 
 class SweepSpec(Protocol):

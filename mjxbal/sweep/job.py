@@ -31,10 +31,11 @@ def run_sweep(robot: str, settings: Any, out_dir: str, resume: bool, log: comman
     meta = report.meta(result, spec, settings, wall, counts, versions)
     if not cluster.is_writer():
         return f"process {jax.process_index()}: done; process 0 wrote {out_dir}"
-    report.write(out_dir, robot, result, columns, meta | {"processes": jax.process_count()})
+    written = report.write(out_dir, robot, result, columns,
+                           meta | {"processes": jax.process_count()}, spec.labels)
     checkpoint.remove()
     return (report.table(result, columns, spec.note) + "\n"
             f"wall {wall:.1f} s (compile {result.compile_s:.1f} s), {meta['env_steps']} env "
             f"steps ({meta['physics_steps']} physics steps), "
             f"{meta['physics_steps_per_s']:.0f} physics steps/s; non-finite episodes "
-            f"{counts['nonfinite_episodes']}; wrote {out_dir}/sweep.csv, sweep.json, polar.png, sweep.npz")
+            f"{counts['nonfinite_episodes']}; wrote {out_dir}/: {', '.join(written)}")

@@ -36,7 +36,7 @@ from mjxbal.loops.rollout import constant, rollout
 from mjxbal.robots.ars.settings import ArsSweepSettings
 from mjxbal.runner import grid
 from mjxbal.runner.pieces import Runner
-from mjxbal.runner.sweep import Column, SweepResult
+from mjxbal.runner.sweep import Column, LearningCurve, SweepResult
 
 CONTROLLERS = ("baseline", "ars")
 LABELS = {"baseline": "lower body only (arms held)",
@@ -61,6 +61,17 @@ def _levels(carry: Any) -> str:
         return ""
     levels = np.median(np.asarray(carry.sampler.level), axis=0)
     return "levels " + " ".join(f"{x:.0f}" for x in levels)
+
+
+def _fall_curve(totals: np.ndarray) -> LearningCurve:
+    """Of the training episodes that ended in each segment (every learner's envs), the
+    fraction that ended in a fall; `totals` is (segments, [episodes, falls]) after each."""
+    ended = np.diff(totals, axis=0, prepend=0.0)
+    rate = np.where(ended[:, 0] > 0, ended[:, 1] / np.maximum(ended[:, 0], 1.0), np.nan)
+    return LearningCurve(x=[float(i + 1) for i in range(len(totals))],
+                         x_label="training segment (one episode length)",
+                         y_label="episodes ended that fell",
+                         series={"fraction (all learners)": [round(float(r), 4) for r in rate]})
 
 
 def mirror_pairs(directions_deg: Any) -> list[tuple[int, int]]:
@@ -128,18 +139,24 @@ class ArsSweep:
 
         epsilon = jnp.repeat(jnp.asarray([v[2] for v in self.variants], jnp.float32), s.seeds)
 
-        def segment(carry, i):
-            return mql.group_segment(env, self.disc, self.mirror, self.qcfg, carry,
-                                     jax.random.fold_in(k_loop, i), env.max_steps,
-                                     chunk_size=s.chunk, devices=s.devices, epsilon=epsilon)
+        def segment(both, i):
+            """One episode length of training, and the totals after it (the curve)."""
+            carry, totals = both
+            carry = mql.group_segment(env, self.disc, self.mirror, self.qcfg, carry,
+                                      jax.random.fold_in(k_loop, i), env.max_steps,
+                                      chunk_size=s.chunk, devices=s.devices, epsilon=epsilon)
+            st = carry.stats
+            return carry, totals.at[i].set(jnp.stack([st.episodes, st.failures]))
 
         rules = ", ".join(f"{p} pushes + {u} updates, epsilon {e:g}" for p, u, e in self.variants)
         runner.log(f"shared Q-learning: {self.learners} learners x {s.envs} envs, "
                    f"{s.episodes} segments of {env.max_steps} steps; {rules}")
-        carry = runner.sequence("train", "train segment", segment, carry, s.episodes,
-                                self.learners * s.envs * env.max_steps, note=_levels)
+        carry, totals = runner.sequence(
+            "train", "train segment", segment, (carry, jnp.zeros((s.episodes, 2), jnp.float32)),
+            s.episodes, self.learners * s.envs * env.max_steps, note=lambda b: _levels(b[0]))
         stats = {"train_episodes": int(carry.stats.episodes),
-                 "train_failures": int(carry.stats.failures)}
+                 "train_failures": int(carry.stats.failures),
+                 "learning_curve": _fall_curve(np.asarray(totals))}
         runner.log(f"trained: {stats['train_episodes']} episodes, "
                    f"{stats['train_failures']} ended in a fall")
         # the baseline rides along as table 0: empty, it picks the arms held everywhere
@@ -218,7 +235,8 @@ class ArsSweep:
             Column("ratio_min", ratio(low), "min ratio", ".3f"),
             Column("ars_impulse_per_seed", [floats(r) for r in seeds]),
             *self._authority(result),
-            Column("capture_point_bound", [round(float(x), 2) for x in bound], "LIP bound"),
+            Column("capture_point_bound", [round(float(x), 2) for x in bound], "LIP bound",
+                   polar_label="capture-point bound (inverted pendulum)", dashed=True),
             Column("baseline_at_max", [bool(b >= top) for b in base]),
             Column("ars_at_max", [bool(a >= top) for a in ars]),
         ]

@@ -27,7 +27,7 @@ from mjxbal.robots.darwin.settings import DarwinSweepSettings
 from mjxbal.robots.darwin.study import STEP_LENGTH
 from mjxbal.runner import grid
 from mjxbal.runner.pieces import Runner
-from mjxbal.runner.sweep import Column, SweepResult
+from mjxbal.runner.sweep import Column, LearningCurve, SweepResult
 
 CONTROLLERS = ("gait", "rl")
 LABELS = {"gait": "gait alone", "rl": "gait + RL correction (median over learners)"}
@@ -59,9 +59,15 @@ class DarwinSweep:
         steps = int(out.hip_lengths.sum() + ankle.sum())
         last = out.hip_lengths[:, -min(5, s.trials):].mean()
         runner.log(f"trained {s.seeds} learners: last trials {last:.1f} steps to upright")
+        trials = np.concatenate([out.hip_lengths, ankle], axis=1) if out.ankle_lengths \
+            is not None else out.hip_lengths
+        curve = LearningCurve.over_learners(
+            trials, f"trial (1-{s.trials} on the welded hips, then the ankles)",
+            "control steps to upright")
         return jnp.asarray(out.tables), {"env_steps": steps,
                                          "physics_steps": out.physics_steps,
-                                         "hip_lengths": out.hip_lengths}
+                                         "hip_lengths": out.hip_lengths,
+                                         "learning_curve": curve}
 
     def _task(self, push: PushTask) -> DarwinTask:
         return DarwinTask.make(push=PushTask.make(push.direction, push.impulse,

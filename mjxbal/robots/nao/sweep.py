@@ -27,7 +27,7 @@ from mjxbal.robots.nao.settings import NaoSweepSettings
 from mjxbal.runner import grid
 from mjxbal.runner.dqn_groups import train_dqn_group
 from mjxbal.runner.pieces import Runner
-from mjxbal.runner.sweep import Column, SweepResult
+from mjxbal.runner.sweep import Column, LearningCurve, SweepResult
 
 CONTROLLERS = ("arms_still", "adhoc", "dqn")
 LABELS = {"arms_still": "arms still", "adhoc": "ad-hoc (Algorithm 1)",
@@ -67,8 +67,13 @@ class NaoSweep:
                              if done[i] else 0.0 for i in range(s.seeds)])
         runner.log(f"trained: {done.min()}-{done.max()} episodes per run, mean time "
                    f"balanced {balanced.mean():.2f} s per episode")
+        per_episode = np.where(np.arange(lengths.shape[1]) < done[:, None],
+                               lengths * self.dqn_env.dt, np.nan)
+        curve = LearningCurve.over_learners(per_episode, "training episode",
+                                            "time balanced (s)")
         return runs.target_params, {"episodes": done, "time_balanced": balanced,
-                                    "env_steps": int(np.asarray(runs.env_steps).sum())}
+                                    "env_steps": int(np.asarray(runs.env_steps).sum()),
+                                    "learning_curve": curve}
 
     def evaluate_cell(self, shared: Any, task: PushTask, key: jax.Array,
                       index: jax.Array) -> dict[str, Any]:
