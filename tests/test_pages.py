@@ -37,6 +37,7 @@ def test_the_page_links_only_files_that_exist(robot):
     page = PAGES[robot]
     links = [x for x in LINK.findall(page.read_text()) if not x.startswith("http")]
     assert any(x.endswith((".png", ".gif")) for x in links), "a page shows its figures"
+    assert any(x.endswith((".gif", ".mp4")) for x in links), "a page shows a clip"
     missing = [x for x in links if not (page.parent / x).exists()]
     assert not missing, missing
 

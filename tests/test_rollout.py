@@ -24,11 +24,15 @@ def test_defaults_are_the_envs_task_and_episode():
 def test_recording_past_the_end_keeps_the_outcome():
     key = jax.random.PRNGKey(1)
 
-    def run(past_end):
-        with rollout.recording(_theta, past_end=past_end):
+    def run(past_end, extra_s=0.0):
+        with rollout.recording(_theta, past_end=past_end, extra_s=extra_s):
             return jax.jit(lambda k: rollout.rollout(ENV, PUSH_LEFT, k, None, 40))(key)
 
-    frozen, running = run(False), run(True)
+    frozen, running, longer = run(False), run(True), run(True, 0.5)
+    assert longer.frames.shape == (50,) and frozen.frames.shape == (40,)
+    np.testing.assert_array_equal(longer.frames[:40], running.frames)
+    for field in ("end_step", "failed", "episode_return"):
+        np.testing.assert_array_equal(getattr(frozen, field), getattr(longer, field))
     for field in ("end_step", "failed", "nonfinite", "episode_return"):
         np.testing.assert_array_equal(getattr(frozen, field), getattr(running, field))
     end = int(frozen.end_step)

@@ -16,6 +16,7 @@ as without it. `rollout(..., keep_frames=True)` records `physics_frame`, what
 from __future__ import annotations
 
 import contextlib
+import math
 from typing import Any, Callable, Iterator, NamedTuple
 
 import jax
@@ -60,7 +61,7 @@ def either(flag: jax.Array, when_true: Policy, when_false: Policy) -> Policy:
     return Policy(act=act, init=lambda obs: (when_true.init(obs), when_false.init(obs)))
 
 
-_RECORDERS: list[tuple[Callable[[Any], Any], bool]] = []
+_RECORDERS: list[tuple[Callable[[Any], Any], bool, float]] = []
 
 
 def physics_frame(state: Any) -> dict[str, jax.Array]:
@@ -72,11 +73,13 @@ def physics_frame(state: Any) -> dict[str, jax.Array]:
 
 
 @contextlib.contextmanager
-def recording(record: Callable[[Any], Any], past_end: bool = False) -> Iterator[None]:
+def recording(record: Callable[[Any], Any], past_end: bool = False,
+              extra_s: float = 0.0) -> Iterator[None]:
     """While tracing inside this context, rollouts keep `record(state)` of the state
     before each control step in `Trace.frames` (leading axis: the step); with
-    `past_end`, of a copy of the episode that runs on after it has ended."""
-    _RECORDERS.append((record, past_end))
+    `past_end`, of a copy of the episode that runs on after it has ended, for `extra_s`
+    seconds past the rollout's own length too (the outcome stays the rollout's)."""
+    _RECORDERS.append((record, past_end, extra_s if past_end else 0.0))
     try:
         yield
     finally:
@@ -114,8 +117,9 @@ def rollout(env: Env, policy: Policy, key: jax.Array, task: Any = None,
     episode ends. The policy's keys are drawn from `key` too. `keep_frames` records
     `physics_frame` per step, as `recording(physics_frame, past_end=True)` does."""
     num_steps = env.max_steps if num_steps is None else num_steps
-    record, past_end = ((physics_frame, True) if keep_frames
-                        else _RECORDERS[-1] if _RECORDERS else (None, False))
+    record, past_end, extra_s = ((physics_frame, True, 0.0) if keep_frames
+                                 else _RECORDERS[-1] if _RECORDERS else (None, False, 0.0))
+    recorded_steps = num_steps + int(math.ceil(extra_s / env.dt - 1e-9))
     start = env.reset(key, task)
     k_policy = jax.random.fold_in(key, 1)
 
@@ -124,7 +128,7 @@ def rollout(env: Env, policy: Policy, key: jax.Array, task: Any = None,
         seen_state = running if past_end else s
         # While the episode runs `running` is `s`; after, the policy drives the copy.
         action, new_memory = policy.act(memory, seen_state.obs, jax.random.fold_in(k_policy, t))
-        live = s.done <= 0
+        live = (s.done <= 0) & (t < num_steps)
         stepped = env.step(seen_state, action, task)
         nxt = tree_where(live, stepped, s)
         ret = ret + jnp.where(live, nxt.reward, 0.0)
@@ -137,9 +141,11 @@ def rollout(env: Env, policy: Policy, key: jax.Array, task: Any = None,
     carry = tied((start, start if past_end else (), memory, jnp.zeros((), jnp.float32)),
                  (start, task, key, first_action))
     (final, _, _, ret), (seen, frames) = jax.lax.scan(body, carry,
-                                                      jnp.arange(num_steps, dtype=jnp.int32))
+                                                      jnp.arange(recorded_steps,
+                                                                 dtype=jnp.int32))
     ended = final.done > 0
-    obs, actions, alive = seen if keep_steps else (None, None, None)
+    obs, actions, alive = (jax.tree.map(lambda x: x[:num_steps], seen) if keep_steps
+                           else (None, None, None))
     return Trace(end_step=jnp.where(ended, final.step, num_steps).astype(jnp.int32),
                  failed=final.failed, nonfinite=final.nonfinite, episode_return=ret,
                  metrics=final.metrics, obs=obs, actions=actions, alive=alive, frames=frames)

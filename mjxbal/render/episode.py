@@ -18,6 +18,8 @@ from mjxbal.loops import rollout
 from mjxbal.runner import grid, saved
 from mjxbal.runner.sweep import Grid
 
+RUN_ON_S = 1.5   # s recorded past the sweep's own horizon, so a late failure is seen too
+
 
 @dataclasses.dataclass
 class Episode:
@@ -153,7 +155,7 @@ def replay(sweep: Sweep, row: int, names: tuple[str, str], learner: int) -> list
     a controller with a learner axis shows learner `learner`."""
     spec, g = sweep.spec, Grid.of(sweep.settings)
     task = jax.tree.map(lambda x: x[row], g.cells)
-    with rollout.recording(rollout.physics_frame, past_end=True):
+    with rollout.recording(rollout.physics_frame, past_end=True, extra_s=RUN_ON_S):
         fn = jax.jit(lambda sh, t, k, i: {n: spec.evaluate_cell(sh, t, k, i)[n] for n in names})
         traces = jax.device_get(fn(sweep.saved.shared, task, g.keys[row], jnp.int32(row)))
     out = []

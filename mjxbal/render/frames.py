@@ -13,12 +13,12 @@ import mujoco
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from mjxbal.render.episode import Episode
+from mjxbal.render.episode import RUN_ON_S, Episode
 
 ARROW_RGBA = np.array([0.9, 0.1, 0.1, 1.0], np.float32)
 CAPTION_H = 44          # px of the caption strip above the panels
 LABEL_H = 36            # px of each panel's label strip below it
-HOLD = 1.5              # s the clip goes on after the last episode has ended (drawn on)
+HOLD = RUN_ON_S         # s the clip goes on after the last episode has ended (drawn on)
 GRID_RGBA = np.array([0.7, 0.7, 0.75, 1.0], np.float32)
 GRID_LINES = 8          # floor lines each side of the robot, each way
 
@@ -124,10 +124,10 @@ def through_floor(model: mujoco.MjModel, ep: Episode) -> Episode:
     mine = np.flatnonzero(model.body_rootid[model.geom_bodyid] == root)
     data = mujoco.MjData(model)
     qpos = ep.qpos.copy()
-    for k in np.flatnonzero(ep.time > ep.end_time):
+    for k in np.flatnonzero(ep.time >= ep.end_time - 1e-6):   # the test may fire late too
         data.qpos[:] = qpos[k]
         mujoco.mj_kinematics(model, data)
-        if (data.geom_xpos[mine, 2] < 0.0).any():
+        if k > 0 and (data.geom_xpos[mine, 2] < 0.0).any():
             qpos[k:] = qpos[k - 1]
             break
     return dataclasses.replace(ep, qpos=qpos)
@@ -144,6 +144,9 @@ def _status(ep: Episode, t: float) -> tuple[str, str]:
     """A panel's status line at time `t` and its colour: a failed episode is drawn on
     past its failure test, which the line says from then on."""
     if not ep.failed:
+        if ep.end_time < float(ep.time[-1]) and t >= ep.end_time:   # its own end (a goal)
+            return (f"no failure to its end at t = {ep.end_time:.2f} s; simulated on",
+                    "darkgreen")
         return "survived", "darkgreen"
     if t < ep.end_time:
         return "standing", "black"
