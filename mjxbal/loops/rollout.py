@@ -119,7 +119,7 @@ def rollout(env: Env, policy: Policy, key: jax.Array, task: Any = None,
     num_steps = env.max_steps if num_steps is None else num_steps
     record, past_end, extra_s = ((physics_frame, True, 0.0) if keep_frames
                                  else _RECORDERS[-1] if _RECORDERS else (None, False, 0.0))
-    recorded_steps = num_steps + int(math.ceil(extra_s / env.dt - 1e-9))
+    recorded_steps = num_steps + (int(math.ceil(extra_s / env.dt - 1e-9)) if extra_s > 0 else 0)
     start = env.reset(key, task)
     k_policy = jax.random.fold_in(key, 1)
 
