@@ -286,7 +286,8 @@ def test_figures_from_a_result():
     curve = LearningCurve.over_learners(np.array([[3.0, 2.0, np.nan], [5.0, 4.0, 1.0]]),
                                         "episode", "steps")
     assert curve.series["median of 2 learners"] == [4.0, 3.0, 1.0]
-    result = SweepResult(dirs, imps, {"a": trace((4, 3)), "b": trace((4, 3, 5))},
+    result = SweepResult(dirs, imps, {"a": trace((4, 3)), "b": trace((4, 3, 5)),
+                                      "train_episodes": np.ones((4, 3))},   # not a controller
                          {"learning_curve": curve}, 0.0, 0.0)
     assert figures.survival_fraction(result, "b").shape == (4, 3)
     columns = [Column("a_impulse", [1.0, 2.0, 3.0, 2.0], polar_label="a"),

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from mjxbal.files import pyplot, save_figure, write_csv
+from mjxbal.loops.rollout import Trace
 from mjxbal.runner.sweep import Column, LearningCurve, SweepResult
 
 
@@ -48,8 +49,9 @@ def survival_fraction(result: SweepResult, controller: str) -> np.ndarray:
 def survival_maps(path: str, robot: str, result: SweepResult, labels: dict[str, str]) -> None:
     """One panel per controller: which pushes (direction × impulse) it survived."""
     plt = pyplot()
-    names = [n for n in labels if n in result.outcomes]
-    names += [n for n in result.outcomes if n not in names]
+    controllers = [n for n, t in result.outcomes.items() if isinstance(t, Trace)]
+    names = [n for n in labels if n in controllers]   # a spec may add per-cell numbers
+    names += [n for n in controllers if n not in names]
     dirs, imps = np.asarray(result.directions_deg), np.asarray(result.impulses)
     fig, axes = plt.subplots(1, len(names), figsize=(3.6 * len(names) + 1.0, 3.6),
                              sharey=True, squeeze=False)
