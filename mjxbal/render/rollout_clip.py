@@ -33,7 +33,7 @@ def trajectory(env: Any, trace: Any, path: str | None = None, fps: float = 30.0,
         raise RuntimeError(problem)
     ep = episode_of(trace, getattr(env, "name", "episode"), row if stacked else None)
     shots = clip(env.mj_model, [ep], direction_deg, title or ep.label, fps, size,
-                        hold=float("inf"))
+                 hold=float("inf"))
     if path is not None:
         write(path, shots, fps)
     return shots
