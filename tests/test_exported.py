@@ -1,4 +1,4 @@
-"""The runner's store of exported programs (`runner.exported`): a program loaded from it
+"""The runner's store of exported programs (`mjxbal.exported`): a program loaded from it
 gives the freshly traced program's bits, on its pytrees and over several devices; its
 key tells settings and shapes apart; a damaged entry is traced anew; the switch and the
 absent XLA cache turn it off; and a job run twice through it writes the same table."""
@@ -11,9 +11,8 @@ import numpy as np
 import pytest
 from flax import struct
 
-from mjxbal import batching
-from mjxbal.runner import exported
-from mjxbal.runner.exported import ProgramStore
+from mjxbal import batching, exported
+from mjxbal.exported import ProgramStore
 
 
 @struct.dataclass

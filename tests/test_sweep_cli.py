@@ -224,7 +224,8 @@ def test_more_devices_than_the_host_gives_are_refused(tmp_path):
 
 
 @pytest.mark.parametrize("args", [["--sizes", "0"], ["--sizes", "x"], ["--robot", "nosuchbot"],
-                                  ["--platform", "tpu"]])
+                                  ["--platform", "tpu"], ["--first-step", "--sizes", "8,16"],
+                                  ["--first-step", "--profile"]])
 def test_bench_bad_input_is_one_line_and_exit_2(args):
     r = subprocess.run([sys.executable, "-m", "mjxbal.bench", *args], capture_output=True,
                        text=True, timeout=60)

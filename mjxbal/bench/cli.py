@@ -47,6 +47,10 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--profile", action="store_true",
                    help="time each stage of one physics step, MJX against native MuJoCo's "
                         "own timers (--robot may list several, comma-separated)")
+    p.add_argument("--first-step", action="store_true",
+                   help="a fresh interpreter's time to its first vmapped step, plain "
+                        "jax.jit(jax.vmap) against mjxbal.loops.jit_vmap, one cold run and "
+                        "--repeats warm ones each (--sizes: one batch, default 32)")
     command.add_number(p, "--chunk", int, 256, "envs per vmapped chunk on each device",
                        positive=True, maximum=MAX_BATCH)
     command.add_number(p, "--devices", int, 0, "JAX devices for MJX (0: all; on a CPU, one "
@@ -91,7 +95,12 @@ def checked(argv: Sequence[str] | None) -> tuple[argparse.Namespace, list[int]]:
     command.check_stack()
     p = parser()
     args = p.parse_args(argv)
-    sizes = list(args.sizes or ((1024,) if args.profile else (64, 256, 1024, 4096, 8192)))
+    if args.first_step and (args.profile or args.processes > 1):
+        raise command.UsageError("--first-step: not with --profile or --processes")
+    if args.first_step and args.sizes and len(args.sizes) != 1:
+        raise command.UsageError("--first-step: one batch size")
+    default = (32,) if args.first_step else (1024,) if args.profile else (64, 256, 1024, 4096, 8192)
+    sizes = list(args.sizes or default)
     args.robots = [r.strip() for r in args.robot.split(",") if r.strip()]
     for robot in args.robots:
         if robot not in robots.with_job("has_bench"):
@@ -158,7 +167,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return command.fail(PROG, str(e))
     from mjxbal.bench.processes import run_processes
 
-    job = run_profile if args.profile else run_processes if args.processes > 1 else run_bench
+    job = run_profile if args.profile else run_processes if args.processes > 1 else \
+        run_first_step if args.first_step else run_bench
     # no persistent compile cache here: the compile times are real
     return command.run_job(PROG, args.devices, lambda n_dev, log: job(args, sizes, n_dev, log),
                            args, compile_cache=False)
@@ -180,3 +190,19 @@ def run_profile(args: argparse.Namespace, sizes: list[int], n_dev: int, log: com
         write_json(args.json, {"profiles": found, "versions": command.versions()})
     return f"profiled {', '.join(args.robots)} at {', '.join(map(str, sizes))} worlds"
 
+
+
+def run_first_step(args: argparse.Namespace, sizes: list[int], n_dev: int, log: command.Log) -> str:
+    """The first-step table (`bench.first_step`), printed and written to --json."""
+    from mjxbal.bench import first_step
+
+    log(f"{args.robot}: fresh interpreters, {len(first_step.WAYS)} x {1 + args.repeats} runs ...")
+    rows = first_step.first_steps(args.robot, sizes[0], args.repeats)
+    print(first_step.table(args.robot, sizes[0], rows), flush=True)
+    if args.json:
+        from mjxbal.files import write_json
+        write_json(args.json, {"robot": args.robot, "first_step": rows,
+                               "versions": command.versions()})
+    warm = {w: min(r["first_step_s"] for r in rows if r["way"] == w and r["warm"])
+            for w in first_step.WAYS} if args.repeats else {}
+    return ", ".join(f"warm first step {s:.1f} s with {w}" for w, s in warm.items()) or "done"

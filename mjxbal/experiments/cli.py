@@ -64,8 +64,7 @@ def checked(argv: Sequence[str] | None) -> tuple[str, argparse.Namespace, Any]:
 
 def run_study(robot: str, settings: Any, args: argparse.Namespace, log: command.Log) -> str:
     """The robot's study through the runner (checkpointed), then its report."""
-    from mjxbal import cluster
-    from mjxbal.runner import exported
+    from mjxbal import cluster, exported
     from mjxbal.runner.checkpoint import Checkpoint
     from mjxbal.runner.pieces import Runner
 

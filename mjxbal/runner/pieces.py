@@ -17,8 +17,8 @@ import numpy as np
 from mjxbal.batching import pad_rows
 from mjxbal.cluster import barrier, to_host
 from mjxbal.console import Log, progress
+from mjxbal.exported import ProgramStore, storable
 from mjxbal.runner.checkpoint import Checkpoint
-from mjxbal.runner.exported import ProgramStore, storable
 
 
 def split_blocks(n: int, size: int) -> list[tuple[int, int]]:

@@ -9,8 +9,8 @@ from typing import Any
 
 import jax
 
-from mjxbal import cluster, command, robots
-from mjxbal.runner import exported, report, sweep
+from mjxbal import cluster, command, exported, robots
+from mjxbal.runner import report, sweep
 from mjxbal.runner.checkpoint import Checkpoint
 from mjxbal.runner.pieces import Runner
 

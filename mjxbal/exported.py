@@ -1,4 +1,5 @@
-"""A job's programs traced once and loaded on the next run (`jax.export`).
+"""Programs traced once and loaded on the next run (`jax.export`): the runner's (a
+job's) and the library's batched env steps (`loops.batched.jit_vmap`).
 
 The persistent XLA cache (`compile_cache`) skips XLA's compile on a second run, but not
 the tracing and lowering before it, which for the sweeps' vmapped, scanned MJX
@@ -94,7 +95,12 @@ class ProgramStore:
         found = _load(path)
         if found is None:
             exported, out_tree = _export(fn, leaves, in_tree)
-            _save(path, exported, out_tree)
+            entry = _save(path, bytes(exported.serialize()), out_tree)
+            # used as loaded, so that this run's outputs are the next run's: a treedef
+            # comes back from its pickle pickling differently, which the key of a
+            # program called on this one's output would see
+            exported, out_tree = jax.export.deserialize(bytearray(entry["program"])), \
+                pickle.loads(entry["out_tree"])
         else:
             exported, out_tree = found
         t1 = time.perf_counter()
@@ -127,9 +133,12 @@ def _export(fn: Callable[..., Any], leaves: list[Any], in_tree: Any) -> tuple[An
     return exported, box["tree"]
 
 
-def _save(path: str, exported: Any, out_tree: Any) -> None:
+def _save(path: str, program: bytes, out_tree: Any) -> dict[str, bytes]:
+    """Write the entry; returns it (the program's and the treedef's bytes)."""
     os.makedirs(os.path.dirname(path), exist_ok=True)
-    atomic_write(path, pickle.dumps({"program": bytes(exported.serialize()), "out_tree": out_tree}))
+    entry = {"program": program, "out_tree": pickle.dumps(out_tree)}
+    atomic_write(path, pickle.dumps(entry))
+    return entry
 
 
 @lru_cache(maxsize=1)
@@ -149,6 +158,6 @@ def _load(path: str) -> tuple[Any, Any] | None:
         with open(path, "rb") as f:
             entry = pickle.load(f)
         _lapack_ready()
-        return jax.export.deserialize(bytearray(entry["program"])), entry["out_tree"]
+        return jax.export.deserialize(bytearray(entry["program"])), pickle.loads(entry["out_tree"])
     except Exception:   # noqa: BLE001 (absent or unreadable: traced anew and replaced)
         return None
