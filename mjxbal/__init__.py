@@ -1,8 +1,16 @@
 """mjxbal: balance and motor-skill controllers for five robots from five papers,
 simulated in MuJoCo MJX and trained as pure JAX on the CPU.
 
-`mjxbal.make(name, **config)` builds any registered env (`mjxbal.registry`)."""
+`mjxbal.make(name, **config)` builds any registered env (`mjxbal.registry`).
+
+On a machine without a display, importing mjxbal sets `MUJOCO_GL=egl` unless it is set
+already: MuJoCo picks its GL back end once, when it is imported, and its default (GLFW)
+cannot draw headless, so a clip (`mjxbal.render.trajectory`) would fail."""
+import os
 from typing import Any
+
+if "DISPLAY" not in os.environ and "WAYLAND_DISPLAY" not in os.environ:
+    os.environ.setdefault("MUJOCO_GL", "egl")
 
 __version__ = "0.1.0"
 

@@ -17,13 +17,14 @@ LIBRARY = ROOT / "docs" / "library.md"
 @pytest.mark.timeout(500)
 def test_quickstart_runs_as_written(tmp_path):
     """Make, jit, vmap, train with a progress hook, roll out and draw: the README's one
-    python block, run by a fresh interpreter in an empty folder."""
+    python block, run by a fresh interpreter in an empty folder, with no MUJOCO_GL of
+    the suite's (headless, mjxbal's own choice must draw)."""
     blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
     assert len(blocks) == 1, "the README has one python block: the quickstart"
     script = tmp_path / "quickstart.py"
     script.write_text(blocks[0])
     run = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True,
-                         text=True, env=os.environ | {"MUJOCO_GL": "egl"}, timeout=480)
+                         text=True, env=_without_gl_choice(), timeout=480)
     assert run.returncode == 0, run.stderr[-3000:]
     lines = run.stdout.splitlines()
     reports = [ln for ln in lines if ln.split(" ")[0].isdigit()]
@@ -74,3 +75,9 @@ def test_readme_env_example_runs_as_written(capsys):
     assert out[1].startswith("(16, 3)")
     assert out[2].startswith("nao: a discrete action is one integer in 0..1")
     assert float(namespace["state"].done.max()) == 0.0
+
+
+def _without_gl_choice() -> dict[str, str]:
+    """This environment less the GL settings (the suite's conftest sets MUJOCO_GL)."""
+    headless = "DISPLAY" not in os.environ and "WAYLAND_DISPLAY" not in os.environ
+    return {k: v for k, v in os.environ.items() if not (headless and k == "MUJOCO_GL")}

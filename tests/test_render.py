@@ -117,6 +117,20 @@ def test_no_gl_names_mujoco_gl(tmp_path):
     assert r.returncode == 2 and len(lines) == 1 and "MUJOCO_GL" in lines[0], r.stderr
 
 
+def test_mujoco_imported_before_the_gl_choice_is_named():
+    """Headless, `import mjxbal` chooses EGL before mujoco reads MUJOCO_GL; mujoco
+    imported first has taken GLFW, which the check says in one line instead of the GL
+    library's fatal error."""
+    code = ("import mujoco, mjxbal; from mjxbal.render import gl; print(gl.gl_problem())")
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY")}
+    first = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                           text=True, timeout=120)
+    assert "mujoco was imported with the glfw GL back end" in first.stdout, first.stderr
+    after = subprocess.run([sys.executable, "-c", code.replace("mujoco, mjxbal", "mjxbal, mujoco")],
+                           env=env, capture_output=True, text=True, timeout=120)
+    assert after.returncode == 0 and after.stdout.strip() == "", after.stderr
+
+
 def test_trajectory_draws_a_rollout_past_its_end(models, tmp_path):
     """`render.trajectory` draws a recorded rollout whole, the panel still moving after
     the failure test fired (the run-on recording), and refuses a trace without frames."""

@@ -29,7 +29,22 @@ def gl_problem() -> str:
     except subprocess.TimeoutExpired:
         return f"cannot draw with MUJOCO_GL={backend} (no GL context within 60 s); {GL_HINT}"
     if probe.returncode == 0:
-        return ""
+        return in_process_problem(backend)
     lines = [ln for ln in probe.stderr.strip().splitlines() if ln.strip()]
     reason = lines[-1].strip() if lines else f"exit code {probe.returncode}"
     return f"cannot draw with MUJOCO_GL={backend} ({reason[:160]}); {GL_HINT}"
+
+
+def in_process_problem(backend: str) -> str:
+    """Why this process cannot draw although a child could: MuJoCo, imported before
+    MUJOCO_GL was set, took another back end (it reads the variable once, on import)."""
+    import sys
+
+    mujoco = sys.modules.get("mujoco")
+    context = getattr(mujoco, "GLContext", None) if mujoco else None
+    taken = getattr(context, "__module__", "").rpartition(".")[2]
+    if backend.lower() not in ("egl", "osmesa") or taken in ("", backend.lower()):
+        return ""   # a headless back end asked for and another taken is the case here
+    return (f"cannot draw in this process: mujoco was imported with the {taken} GL back end "
+            f"before MUJOCO_GL={backend} was set; set MUJOCO_GL before importing mujoco "
+            f"(importing mjxbal first does it where there is no display)")
