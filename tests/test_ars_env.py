@@ -6,6 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from mjxbal import envs
 from mjxbal.envs import base
 from mjxbal.envs.base import mjx
 from mjxbal.envs.push import PushTask, push_force
@@ -151,3 +152,25 @@ def test_nonfinite_state_is_a_failure(ars_env, rollout, standing):
     final, (obs, _, _) = rollout(data, PushTask.make(0.0, 0.0), jnp.int32(0))
     assert float(final.failed) == 1.0 and float(final.nonfinite) == 1.0
     assert np.isfinite(np.asarray(obs)).all(), "observations stay finite for the learner"
+
+
+def test_continuous_arms_are_the_discrete_swings_where_they_meet(ars_env):
+    """`arms="continuous"` on a swing's own (pitch, roll) steps to the discrete action's
+    state bit for bit; a mirrored action flips the roll only; other modes are refused."""
+    cont = envs.make("ars", arms="continuous")
+    assert cont.action_spec.shape == (2,) and ars_env.num_actions == 9
+    task = PushTask.make(np.pi / 2, 20.0)
+    start = ars_env.reset(jax.random.PRNGKey(0), task)
+
+    def steps(env, action):
+        return jax.jit(lambda s: jax.lax.fori_loop(0, 5, lambda i, st: env.step(st, action, task), s))(start)
+
+    k = 5
+    a = steps(ars_env, jnp.int32(k))
+    b = steps(cont, ars_env.actions[k])
+    np.testing.assert_array_equal(a.data.qpos, b.data.qpos)
+    np.testing.assert_array_equal(a.obs, b.obs)
+    _, mirrored = cont.mirror(start.obs, jnp.asarray([0.5, 0.25]))
+    np.testing.assert_array_equal(mirrored, [0.5, -0.25])
+    with pytest.raises(ValueError, match="arms must be one of"):
+        envs.make("ars", arms="both")

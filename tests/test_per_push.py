@@ -7,23 +7,15 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjxbal.agents import Discretiser, QLearningConfig
-from mjxbal.envs.contract import State, Transition
 from mjxbal.envs.push import PushTask
 from mjxbal.loops.rollout import constant, rollout
 from mjxbal.robots.ars import per_push
 
 
 def _env():
-    from toyrobot.env import SliderEnv, SliderTask
+    from toyrobot.env import ScoredSliderEnv, SliderTask
 
-    class Scored(SliderEnv):
-        """The slider scored as the ARS paper scores: +1 alive, -10 on failing."""
-
-        def step_env(self, state: State, action: jax.Array, task) -> Transition:
-            t = super().step_env(state, action, task)
-            return t._replace(reward=jnp.where(t.failure, -10.0, 1.0))
-
-    return Scored(), SliderTask.make(PushTask.make(impulse=6.0))
+    return ScoredSliderEnv(), SliderTask.make(PushTask.make(impulse=6.0))
 
 
 def test_a_table_learned_on_its_own_push_learns_to_brake():

@@ -81,3 +81,12 @@ class SliderEnv(Env[SliderTask]):
         over = jnp.abs(obs[0]) > LIMIT
         return Transition(data=data, obs=obs, reward=-jnp.abs(obs[0]), failure=over,
                           metrics={"overshoot": jnp.maximum(state.metrics["overshoot"], over)})
+
+
+class ScoredSliderEnv(SliderEnv):
+    """The slider scored as the ARS paper scores: +1 alive, -10 on failing (the plain
+    slider's -|x| per step pays a learner to fail early and stop counting)."""
+
+    def step_env(self, state: State, action: jax.Array, task: SliderTask) -> Transition:
+        t = super().step_env(state, action, task)
+        return t._replace(reward=jnp.where(t.failure, -10.0, 1.0))

@@ -1,9 +1,12 @@
 """`ars`: a 70 kg humanoid standing on flat feet, pushed on the trunk, that may swing
 its arms to keep its balance (the arm rotation strategy; SPEC section 1).
 
-The legs run the fixed standing controller of `balance`; the agent's discrete action
-picks shoulder torques. Observations are the paper's four features, each as a forward
-(x) and a leftward (y) component:
+The legs run the fixed standing controller of `balance`; the agent's action picks the
+shoulder torques: one of 9 swings (`arms="discrete"`, the paper's), or, with
+`arms="continuous"`, a pitch and a roll command in [-1, 1] each, times `arm_torque`,
+the same for both arms (the swings are the corners and edge midpoints of that square:
+the continuous mode has the same authority, finer). Observations are the paper's four
+features, each as a forward (x) and a leftward (y) component:
 
     [com_x, com_y, com_vel_x, com_vel_y, lean_fwd, lean_left, lean_rate_fwd, lean_rate_left]
 
@@ -22,13 +25,14 @@ import numpy as np
 from mjxbal.envs import base
 from mjxbal.envs.ars import balance
 from mjxbal.envs.ars.layout import ARM_JOINTS, FEATURE_NAMES, arm_actions
-from mjxbal.envs.contract import Discrete, Env, Start, State, Transition
+from mjxbal.envs.contract import Box, Discrete, Env, Start, State, Transition
 from mjxbal.envs.push import PushTask, apply_body_force, push_force
 
 LEG_JOINTS = ("hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
 SOLE_GEOMS = tuple(f"{side}_{part}" for side in ("left", "right")
                    for part in ("heel_in", "heel_out", "toe_in", "toe_out"))
 FORBIDDEN_FLOOR_GEOMS = ("left_hand", "right_hand", "left_knee", "right_knee", "torso", "head")
+ARM_MODES = ("discrete", "continuous")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -42,6 +46,7 @@ class ArsConfig:
     episode_time: float = 2.0         # s; push at 0.2 s, then 1.7 s to recover (falls show within 1 s)
     max_steps: int | None = None      # control steps: overrides episode_time when given
     arm_torque: float = 40.0          # N·m per shoulder joint for a non-zero action
+    arms: str = "discrete"            # or "continuous": (pitch, roll) in [-1, 1], times arm_torque
     arm_hold_kp: float = 100.0        # arms held at their sides by a PD ...
     arm_hold_kd: float = 10.0         # ... which the ARS torques add to
     feature_low: tuple[float, ...] = (-0.07, -0.14, -1.5, -1.5, -0.6, -0.6, -4.0, -4.0)
@@ -60,7 +65,8 @@ class ArsConfig:
 
 class ArsEnv(Env[PushTask]):
     """The `ars` push-recovery env: `task` is a `PushTask` (vmap over it for a grid of
-    pushes); the action is one of the 9 arm swings (`actions`), 0 = arms held."""
+    pushes); the action is one of the 9 arm swings (`actions`), 0 = arms held, or with
+    `arms="continuous"` the swing's (pitch, roll) itself, (0, 0) = arms held."""
 
     name = "ars"
     config_type = ArsConfig
@@ -68,13 +74,17 @@ class ArsEnv(Env[PushTask]):
     observation_size = len(FEATURE_NAMES)
 
     def __init__(self, config: ArsConfig = ArsConfig()):
+        if config.arms not in ARM_MODES:
+            raise ValueError(f"ars: arms must be one of {', '.join(ARM_MODES)}, not {config.arms!r}")
         self.config = config
         self.mj_model, self.model = base.load_model("ars_humanoid.xml")
         m = self.mj_model
         self.set_timing(config.control_dt, config.episode_time, config.max_steps)
         self.failure_reward = config.reward_fail
         self.actions = jnp.asarray(np.array(arm_actions(), np.float32))
-        self.action_spec = Discrete(int(self.actions.shape[0]))
+        self.continuous = config.arms == "continuous"
+        self.action_spec = Box((len(ARM_JOINTS),), -1.0, 1.0) if self.continuous else \
+            Discrete(int(self.actions.shape[0]))
         acts = np.asarray(self.actions)
         mirrored = acts * np.array([1.0, -1.0], np.float32)
         self.mirror_action = jnp.asarray(
@@ -125,6 +135,8 @@ class ArsEnv(Env[PushTask]):
         symmetric, so a learner may train on both. Leftward features flip sign and the
         shoulder-roll direction of the action flips (`mirror_action`); pitch is unchanged."""
         sign = jnp.asarray([1.0, -1.0] * 4, jnp.float32)
+        if self.continuous:
+            return obs * sign, action * jnp.asarray([1.0, -1.0], jnp.float32)
         return obs * sign, self.mirror_action[action]
 
     # ---- sensing ---------------------------------------------------------------
@@ -155,7 +167,8 @@ class ArsEnv(Env[PushTask]):
         c = self.config
         arm_q = data.qpos[self.arm_q] - self.qpos0[self.arm_q]
         hold = -c.arm_hold_kp * arm_q - c.arm_hold_kd * data.qvel[self.arm_v]
-        swing = c.arm_torque * jnp.tile(self.actions[action], 2)
+        direction = jnp.clip(action, -1.0, 1.0) if self.continuous else self.actions[action]
+        swing = c.arm_torque * jnp.tile(direction, 2)
         ctrl = ctrl.at[self.arm_act].set(hold + swing)
         return jnp.clip(ctrl, self.ctrl_low, self.ctrl_high)
 
