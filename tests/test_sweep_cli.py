@@ -34,6 +34,9 @@ def run_sweep(*args, timeout=60, env=None):
     ["--devices", "99"],                            # more devices than the host gives
     ["--robot", "nao", "--envs", "8"],              # another robot's flag
     ["--bins", "9", "--policy", "per-push"],        # Q-tables that cannot fit
+    ["--controllers", "ars,ppo"],                   # no baseline to take the ratio to
+    ["--controllers", "baseline,ars,ppo", "--policy", "per-push"],
+    ["--controllers", "baseline,ars,sac"],
 ])
 def test_bad_input_is_one_line_and_exit_2(args, tmp_path):
     if "--out" not in args:
@@ -298,3 +301,30 @@ def test_figures_from_a_result():
         assert written == ["polar.png", "survival.png", "learning.png", "learning.csv"]
         with open(os.path.join(out, "learning.csv")) as f:
             assert len(list(csv.DictReader(f))) == 3
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)
+def test_ppo_is_a_third_controller(tmp_path):
+    """`--controllers baseline,ars,ppo`: brax's PPO trained through `compat.brax` on the
+    continuous arms (the smallest budget its settings allow: one training step per
+    epoch), run on the grid beside the other two: its columns in the CSV, its curve's
+    label on the polar plot, its budget, evaluations and wall time in the JSON. On every
+    core (the CLI's default): brax leaves its parameters on one device, the push blocks
+    run on all."""
+    out = tmp_path / "ars"
+    r = run_sweep(*TINY, "--controllers", "baseline,ars,ppo", "--ppo-steps",
+                  "100000", "--out", str(out), timeout=880)
+    assert r.returncode == 0, r.stderr[-2000:]
+    with open(out / "sweep.csv") as f:
+        table = list(csv.DictReader(f))
+    assert {"ppo_impulse", "ratio_ppo", "baseline_impulse", "ars_impulse"} <= set(table[0])
+    impulses = {float(row["ppo_impulse"]) for row in table}
+    assert impulses <= {8.0 * k for k in range(0, 5)}   # on the grid: 0, 8, ..., 32 N·s
+    payload = json.loads((out / "sweep.json").read_text())
+    ppo = payload["meta"]["ppo"]
+    assert ppo["env_steps_asked"] == 100000 and ppo["wall_s"] > 0
+    steps = [e["env_steps"] for e in ppo["evaluations"]]
+    assert steps[0] == 0 and steps[-1] >= 100000 and steps == sorted(steps)
+    assert all(0.0 <= e["fell"] <= 1.0 for e in ppo["evaluations"])
+    assert (out / "polar.png").stat().st_size > 0 and (out / "survival.png").stat().st_size > 0

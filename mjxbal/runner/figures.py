@@ -20,7 +20,8 @@ def polar(path: str, robot: str, result: SweepResult, columns: list[Column]) -> 
     plt = pyplot()
     dirs = np.asarray(result.directions_deg)
     theta = np.deg2rad(np.append(dirs, dirs[0]))
-    fig = plt.figure(figsize=(6, 6.8))
+    drawn = sum(bool(c.polar_label) for c in columns)
+    fig = plt.figure(figsize=(6, 6.2 + 0.22 * drawn))   # the legend's rows below the plot
     ax = fig.add_subplot(projection="polar")
     for c in columns:
         if c.polar_label:
@@ -30,12 +31,11 @@ def polar(path: str, robot: str, result: SweepResult, columns: list[Column]) -> 
             if c.band is not None:
                 lo, hi = (np.append(np.asarray(b, float), b[0]) for b in c.band)
                 ax.fill_between(theta, lo, hi, color=line.get_color(), alpha=0.2)
-    ax.set_title(f"{robot}: largest impulse survived (N·s) by push direction", pad=20)
+    ax.set_title(f"{robot}: largest impulse survived (N·s) by push direction\n"
+                 "0° = push toward +x (forward), 90° = toward the left", pad=20, fontsize=11)
     ax.set_xticks(np.deg2rad(dirs))
     ax.set_rlabel_position(112.5)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.06), frameon=False, fontsize=9)
-    fig.text(0.5, 0.005, "0° = push toward +x (forward), 90° = toward the left",
-             ha="center", fontsize=8)
     save_figure(fig, path)
 
 

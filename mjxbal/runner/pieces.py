@@ -101,6 +101,22 @@ class Runner:
         self.run_s += seconds
         return out, seconds
 
+    def once(self, name: str, what: str, fn: Callable[[], Any], like: Any) -> Any:
+        """`fn()` (a whole computation with its own compiles, e.g. a trainer of another
+        library), checkpointed as item `name` (`like`: its structure): a resumed job
+        restores it instead of running `fn` again; a job stopped inside `fn` runs it again
+        whole. Its seconds count as running."""
+        if self._done(name)["finished"]:
+            self.log(f"resumed: {what} was done")
+            return self._restore(name, like)
+        self.log(f"{what} ...")
+        t0 = time.perf_counter()
+        out = jax.block_until_ready(fn())
+        self.run_s += time.perf_counter() - t0
+        whole = to_host(out)
+        self._save(name, name, whole, 1, True)
+        return whole
+
     def sequence(self, name: str, what: str, segment: Callable[[Any, jax.Array], Any],
                  carry: Any, count: int, steps_each: int,
                  finished: Callable[[Any], bool] | None = None,

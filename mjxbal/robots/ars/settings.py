@@ -18,6 +18,7 @@ from mjxbal.settings import (
 )
 
 POLICIES = ("shared", "per-push")
+CONTROLLERS = ("baseline", "ars", "open_loop", "ppo")
 PUSHES = ("uniform", "staircase")
 UPDATES = ("average", "sequential")
 
@@ -41,6 +42,14 @@ class ArsSweepSettings(GridSettings):
     authority: str = flag("off", "on: also push with every arm swing held from the start "
                           "(open loop), for the arms' authority per direction",
                           choices=("off", "on"))
+    controllers: tuple[str, ...] = flag(
+        ("baseline", "ars"), "what runs on the grid: baseline (arms held) and ars (the "
+        "tabular learner) always; open_loop: every arm swing held from the push's start "
+        "(the arms' authority, as --authority on); ppo: brax's PPO trained through "
+        "mjxbal.compat.brax on continuous arms (--ppo-steps), shared protocol only",
+        choices=CONTROLLERS)
+    ppo_steps: int = flag(2_000_000, "PPO's training budget, env steps (--controllers ppo)",
+                          positive=True, maximum=10**9)
     spibb: float = flag(20.0, "SPIBB: the deployed table may pick only actions tried this "
                         "often in a state, and keeps the arms held where the arms-held "
                         "action was tried less (0: plain greedy)", minimum=0,
@@ -76,6 +85,10 @@ class ArsSweepSettings(GridSettings):
 
     def extra_problems(self) -> list[str]:
         out = self.grid_problems()
+        if not {"baseline", "ars"} <= set(self.controllers):
+            out.append("--controllers: baseline and ars always run (the table's ratio is theirs)")
+        if "ppo" in self.controllers and self.policy != "shared":
+            out.append("--controllers ppo: with --policy shared (one controller for every push)")
         if not out:
             s = self.resolved()
             out.append(memory_problem(self.table_bytes(), f"--bins {s.bins} with --policy "

@@ -15,6 +15,7 @@ Two training protocols:
 """
 from __future__ import annotations
 
+import time
 from functools import partial
 from typing import Any
 
@@ -33,6 +34,7 @@ from mjxbal.envs.push_curriculum import PushSampler
 from mjxbal.loops import mirror_qlearning as mql
 from mjxbal.loops import qlearning as ql
 from mjxbal.loops.rollout import constant, rollout
+from mjxbal.robots.ars import ppo as ars_ppo
 from mjxbal.robots.ars.settings import ArsSweepSettings
 from mjxbal.runner import grid
 from mjxbal.runner.pieces import Runner
@@ -40,7 +42,8 @@ from mjxbal.runner.sweep import Column, LearningCurve, SweepResult
 
 CONTROLLERS = ("baseline", "ars")
 LABELS = {"baseline": "lower body only (arms held)",
-          "ars": "with ARS (Q-learning; median over learners, band: their range)"}
+          "ars": "with ARS (Q-learning; median over learners, band: their range)",
+          "ppo": ars_ppo.LABEL}
 LATERAL = (False, True) * 4   # the leftward features change sign in the mirror
 
 
@@ -112,10 +115,15 @@ class ArsSweep:
         self.per_push = s.policy == "per-push"
         self.mirror = mirror(self.env, self.disc)
         # a cell runs the baseline and every learner's table (per-push: one pair)
-        self.authority = s.authority == "on"
-        self.controllers = CONTROLLERS + (("open_loop",) if self.authority else ())
+        self.authority = s.authority == "on" or "open_loop" in s.controllers
+        self.ppo = "ppo" in s.controllers
+        # PPO acts on the same robot with continuous arms (the swings' square, filled)
+        self.ppo_env = envs.make("ars", control_dt=s.control_dt, arms="continuous") \
+            if self.ppo else None
+        self.controllers = CONTROLLERS + (("open_loop",) if self.authority else ()) + (
+            ("ppo",) if self.ppo else ())
         self.rollouts = (2 if self.per_push else 1 + self.learners) + (
-            self.env.num_actions - 1 if self.authority else 0)
+            self.env.num_actions - 1 if self.authority else 0) + int(self.ppo)
         self.chunk = max(1, s.chunk // self.rollouts) if not self.per_push else s.chunk
         self.block_cells = self.chunk * (1 if self.per_push else 4)
         self.devices = s.devices
@@ -162,7 +170,41 @@ class ArsSweep:
         # the baseline rides along as table 0: empty, it picks the arms held everywhere
         # (all ties go to action 0), so one vmapped rollout serves every controller
         empty = jnp.zeros_like(carry.q[:1])
-        return (jnp.concatenate([empty, carry.q]), jnp.concatenate([empty, carry.visits])), stats
+        shared = (jnp.concatenate([empty, carry.q]), jnp.concatenate([empty, carry.visits]))
+        if self.ppo:
+            params, stats["ppo"] = self._train_ppo(runner)
+            shared = shared + (params,)
+        return shared, stats
+
+    def _train_ppo(self, runner: Runner) -> tuple[Any, dict[str, Any]]:
+        """brax's PPO through the adapter (`robots.ars.ppo`), checkpointed whole; its
+        evaluations along the way and its wall time."""
+        s = self.s
+        # kept as a list of arrays (brax's normaliser state holds a float), the same
+        # whether trained now or restored
+        shape = jax.tree.map(jnp.asarray, jax.tree.leaves(ars_ppo.params_like(self.ppo_env)))
+        tree = jax.tree.structure(ars_ppo.params_like(self.ppo_env))
+        like = {"params": shape, "wall_s": jnp.zeros(()),
+                "evaluations": jnp.zeros((ars_ppo.SETTINGS["num_evals"], 3), jnp.float32)}
+
+        def run():
+            t0 = time.perf_counter()
+            params, found = ars_ppo.train(self.ppo_env, s.max_impulse, s.ppo_steps, s.seed,
+                                          runner.log)
+            rows = jnp.asarray([[e["env_steps"], e["episode_reward"], e["fell"]] for e in found],
+                               jnp.float32)
+            return {"params": [jnp.asarray(x) for x in jax.tree.leaves(params)],
+                    "wall_s": jnp.asarray(time.perf_counter() - t0),
+                    "evaluations": like["evaluations"].at[:len(rows)].set(rows)}
+
+        # on the host: brax leaves its parameters on one device, and the push blocks run
+        # on all of them
+        got = jax.device_get(runner.once("ppo", f"brax PPO, {s.ppo_steps:,} env steps", run, like))
+        rows = [{"env_steps": int(n), "episode_reward": round(float(r), 2), "fell": round(float(f), 4)}
+                for n, r, f in jax.device_get(got["evaluations"])]
+        return jax.tree.unflatten(tree, got["params"]), {
+            "env_steps_asked": s.ppo_steps, "wall_s": round(float(got["wall_s"]), 1),
+            "settings": dict(ars_ppo.SETTINGS), "evaluations": rows}
 
     def evaluate_cell(self, shared: Any, task: PushTask, key: jax.Array,
                       index: jax.Array) -> dict[str, Any]:
@@ -178,7 +220,7 @@ class ArsSweep:
                 jnp.array([False, True]))
             pick = lambda i: jax.tree.map(lambda x: x[i], both)  # noqa: E731
             return {"baseline": pick(0), "ars": pick(1), "train_episodes": stats.episodes}
-        tables, visits = shared
+        tables, visits = shared[:2]
         runs = jax.vmap(lambda q, v: rollout(
             env, mql.greedy_policy(q, v, self.disc, self.mirror, self.s.spibb), key, task,
             env.max_steps))(tables, visits)
@@ -188,6 +230,9 @@ class ArsSweep:
             out["open_loop"] = jax.vmap(lambda a: rollout(env, constant(a), key, task,
                                                           env.max_steps))(
                 jnp.arange(1, env.num_actions))
+        if self.ppo:
+            out["ppo"] = rollout(self.ppo_env, ars_ppo.policy(self.ppo_env, shared[2]), key,
+                                 task, env.max_steps)
         return out
 
     def cell_env_steps(self) -> int:
@@ -196,11 +241,13 @@ class ArsSweep:
 
     def _train_env_steps(self) -> int:
         cells = self.s.cells if self.per_push else self.s.envs * self.learners
-        return cells * self._episode_steps()
+        return cells * self._episode_steps() + (self.s.ppo_steps if self.ppo else 0)
 
     def steps(self, result: SweepResult) -> tuple[int, int]:
         env_steps = (self._train_env_steps()
                      + self.rollouts * self.s.cells * self.env.max_steps)
+        if self.ppo and "ppo" in result.trained:   # brax rounds the budget up to whole epochs
+            env_steps += int(result.trained["ppo"]["evaluations"][-1]["env_steps"]) - self.s.ppo_steps
         return env_steps, env_steps * self.env.n_substeps
 
     def _seed_grids(self, result: SweepResult) -> list[np.ndarray]:
@@ -234,21 +281,33 @@ class ArsSweep:
             Column("ars_min_impulse", floats(low), "ars min"),
             Column("ratio_min", ratio(low), "min ratio", ".3f"),
             Column("ars_impulse_per_seed", [floats(r) for r in seeds]),
-            *self._authority(result),
+            *self._authority(result, ratio),
+            *self._ppo_columns(result, ratio),
             Column("capture_point_bound", [round(float(x), 2) for x in bound], "LIP bound",
                    polar_label="capture-point bound (inverted pendulum)", dashed=True),
             Column("baseline_at_max", [bool(b >= top) for b in base]),
             Column("ars_at_max", [bool(a >= top) for a in ars]),
         ]
 
-    def _authority(self, result: SweepResult) -> list[Column]:
+    def _authority(self, result: SweepResult, ratio: Any) -> list[Column]:
         """The best open-loop arm swing's largest impulse per direction, if run."""
         if not self.authority:
             return []
         survived = result.survived("open_loop")
         best = np.max([grid.largest_survived(survived[..., k], result.impulses)
                        for k in range(survived.shape[-1])], axis=0)
-        return [Column("best_open_loop_impulse", [float(b) for b in best], "open loop")]
+        return [Column("best_open_loop_impulse", [float(b) for b in best], "open loop",
+                       polar_label="best arm swing held from the start (open loop)"),
+                Column("ratio_open_loop", ratio(best), "open-loop ratio", ".3f")]
+
+    def _ppo_columns(self, result: SweepResult, ratio: Any) -> list[Column]:
+        """PPO's largest impulse per direction and its ratio to the arms held, if run."""
+        if not self.ppo:
+            return []
+        best = grid.largest_survived(result.survived("ppo"), result.impulses)
+        return [Column("ppo_impulse", [float(b) for b in best], "PPO",
+                       polar_label=LABELS["ppo"]),
+                Column("ratio_ppo", ratio(best), "PPO ratio", ".3f")]
 
     def meta(self, result: SweepResult) -> dict[str, Any]:
         episodes = result.trained.get("train_episodes")
@@ -259,7 +318,8 @@ class ArsSweep:
         pairs = mirror_pairs(result.directions_deg)
         with np.errstate(divide="ignore", invalid="ignore"):
             ratios = np.where(base[:, None] > 0, seeds / base[:, None], np.nan)
-        return {"train_episodes": episodes, "learners": int(seeds.shape[1]),
+        extra = {"ppo": result.trained["ppo"]} if self.ppo and "ppo" in result.trained else {}
+        return extra | {"train_episodes": episodes, "learners": int(seeds.shape[1]),
                 "spibb_min_visits": self.s.spibb,
                 "cells_below_baseline": int((seeds < base[:, None]).sum()),
                 "mean_ratio_of_medians": round(float(np.nanmean(np.nanmedian(ratios, 1))), 4),
