@@ -10,7 +10,6 @@ from typing import Any
 import numpy as np
 
 from mjxbal.files import pyplot, save_figure, write_csv
-from mjxbal.loops.rollout import Trace
 from mjxbal.runner.sweep import Column, LearningCurve, SweepResult
 
 
@@ -49,8 +48,8 @@ def survival_fraction(result: SweepResult, controller: str) -> np.ndarray:
 def survival_maps(path: str, robot: str, result: SweepResult, labels: dict[str, str]) -> None:
     """One panel per controller: which pushes (direction × impulse) it survived."""
     plt = pyplot()
-    controllers = [n for n, t in result.outcomes.items() if isinstance(t, Trace)]
-    names = [n for n in labels if n in controllers]   # a spec may add per-cell numbers
+    controllers = result.controllers()
+    names = [n for n in labels if n in controllers]
     names += [n for n in controllers if n not in names]
     dirs, imps = np.asarray(result.directions_deg), np.asarray(result.impulses)
     fig, axes = plt.subplots(1, len(names), figsize=(3.6 * len(names) + 1.0, 3.6),

@@ -11,7 +11,6 @@ import jax
 import numpy as np
 
 from mjxbal.files import write_npz
-from mjxbal.loops.rollout import Trace
 from mjxbal.runner.sweep import SweepResult
 
 
@@ -33,8 +32,7 @@ def save(path: str, result: SweepResult) -> None:
     leaves, treedef = jax.tree.flatten(result.shared)
     arrays = {"directions_deg": result.directions_deg, "impulses": result.impulses,
               "treedef": np.frombuffer(pickle.dumps(treedef), np.uint8)}
-    arrays |= {f"survived/{c}": np.asarray(t.survived) for c, t in result.outcomes.items()
-               if isinstance(t, Trace)}   # a spec may return per-cell numbers beside them
+    arrays |= {f"survived/{c}": result.survived(c) for c in result.controllers()}
     arrays |= {f"shared/{i}": np.asarray(x) for i, x in enumerate(leaves)}
     write_npz(path, arrays)
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from mjxbal.batching import sharded_vmap
 from mjxbal.cluster import to_host
+from mjxbal.loops.rollout import Trace
 from mjxbal.runner import grid
 from mjxbal.runner.pieces import Runner
 
@@ -37,6 +38,11 @@ class SweepResult:
 
     def survived(self, controller: str) -> np.ndarray:
         return np.asarray(self.outcomes[controller].survived)
+
+    def controllers(self) -> list[str]:
+        """The outcomes that are controllers' rollouts (`Trace`s), in order: a spec may
+        return per-cell numbers beside them (the per-push protocol's training episodes)."""
+        return [name for name, t in self.outcomes.items() if isinstance(t, Trace)]
 
 
 @dataclasses.dataclass(frozen=True)
