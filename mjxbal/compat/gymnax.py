@@ -78,8 +78,7 @@ class GymnaxEnv(environment.Environment[EnvState, EnvParams]):
 
     @property
     def num_actions(self) -> int:
-        spec = self.env.action_spec
-        return spec.size if isinstance(spec, Box) else spec.n
+        return episodes.action_size(self.env)
 
     def action_space(self, params: EnvParams | None = None) -> spaces.Space:
         spec = self.env.action_spec

@@ -182,9 +182,8 @@ class ArsSweep:
         s = self.s
         # kept as a list of arrays (brax's normaliser state holds a float), the same
         # whether trained now or restored
-        shape = jax.tree.map(jnp.asarray, jax.tree.leaves(ars_ppo.params_like(self.ppo_env)))
-        tree = jax.tree.structure(ars_ppo.params_like(self.ppo_env))
-        like = {"params": shape, "wall_s": jnp.zeros(()),
+        leaves, tree = jax.tree.flatten(ars_ppo.params_like(self.ppo_env))
+        like = {"params": [jnp.asarray(x) for x in leaves], "wall_s": jnp.zeros(()),
                 "evaluations": jnp.zeros((ars_ppo.SETTINGS["num_evals"], 3), jnp.float32)}
 
         def run():
