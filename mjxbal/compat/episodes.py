@@ -50,9 +50,7 @@ def env_action(env: Env, x: jax.Array) -> jax.Array:
     if isinstance(spec, Discrete):
         return jnp.argmax(x).astype(jnp.int32)
     x = jnp.reshape(jnp.asarray(x, jnp.float32), spec.shape)
-    low = jnp.broadcast_to(jnp.asarray(spec.low, jnp.float32), spec.shape)
-    high = jnp.broadcast_to(jnp.asarray(spec.high, jnp.float32), spec.shape)
-    finite = jnp.isfinite(low) & jnp.isfinite(high)
+    low, high, finite = spec.bounds()
     stretched = low + (jnp.clip(x, -1.0, 1.0) + 1.0) * 0.5 * (high - low)
     return jnp.where(finite, stretched, x)
 

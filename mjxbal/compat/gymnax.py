@@ -64,10 +64,9 @@ class GymnaxEnv(environment.Environment[EnvState, EnvParams]):
         del key   # the env's own noise comes from its reset key
         before = state.episode
         after = self.env.step(before.state, action, before.task)
-        terminated = (after.done > 0) & ~episodes.time_limited(self.env, after)
         new = EnvState(time=state.time + 1, episode=before.replace(state=after))
         info = episodes.flag_changes(self.env, before.state, after)
-        return after.obs, new, after.reward, terminated, info
+        return after.obs, new, after.reward, self.is_terminated(new, params), info
 
     def observe(self, key: jax.Array, state: EnvState, action: Any, params: EnvParams) -> jax.Array:
         return state.episode.state.obs

@@ -98,10 +98,14 @@ class Box:
                             f"got shape {a.shape} {a.dtype}")
         return a.astype(jnp.float32)
 
-    def sample(self, key: jax.Array) -> jax.Array:
+    def bounds(self) -> tuple[jax.Array, jax.Array, jax.Array]:
+        """`low` and `high` broadcast to the shape (float32), and where both are finite."""
         low = jnp.broadcast_to(jnp.asarray(self.low, jnp.float32), self.shape)
         high = jnp.broadcast_to(jnp.asarray(self.high, jnp.float32), self.shape)
-        finite = jnp.isfinite(low) & jnp.isfinite(high)
+        return low, high, jnp.isfinite(low) & jnp.isfinite(high)
+
+    def sample(self, key: jax.Array) -> jax.Array:
+        low, high, finite = self.bounds()
         u = jax.random.uniform(key, self.shape)
         return jnp.where(finite, low + u * (high - low), jax.random.normal(key, self.shape))
 
