@@ -233,6 +233,66 @@ def test_lean_plan_puts_the_zmp_in_the_middle_and_caps_what_the_lean_cannot_carr
     assert float(ramping.com[0]) == pytest.approx(SOLE_AHEAD)   # not yet leaning
 
 
+def test_ankle_roll_kept_within_what_each_foot_carries(stance):
+    """A flat foot's ankle can roll it by at most its load times its corners' half width:
+    a small lateral moment stays on the ankles; a large one is cut there (each foot's
+    centre of pressure `roll_margin` inside its corners) and the rest goes to the hip
+    rolls, the same moment on the legs' sway; with the split off the ankles take it all."""
+    from mjxbal.envs.hoap2.balance import GRAVITY, BalanceGains, roll_split
+    r, d = stance
+    loads = r.foot_loads(d)
+    assert r.corner_half_width == pytest.approx(0.0275)
+    # the soles pressed 0.5 mm into the floor, before any step: about the weight
+    assert float(loads.sum()) == pytest.approx(r.mass * GRAVITY, rel=0.05)
+    gains = BalanceGains(roll_margin=0.01)
+    ankle, hip = roll_split(r, d, gains, jnp.float32(0.1))
+    np.testing.assert_allclose(np.asarray(ankle), 0.1, rtol=1e-6)
+    np.testing.assert_allclose(np.asarray(hip), 0.0, atol=1e-7)
+    for roll in (3.0, -3.0):
+        ankle, hip = roll_split(r, d, gains, jnp.float32(roll))
+        limit = np.asarray(loads) * (0.0275 - 0.01)
+        np.testing.assert_allclose(np.asarray(ankle), np.sign(roll) * limit, rtol=1e-5)
+        np.testing.assert_allclose(np.asarray(ankle - hip), roll, rtol=1e-6)
+    ankle, hip = roll_split(r, d, BalanceGains(split_roll=False), jnp.float32(3.0))
+    np.testing.assert_allclose(np.asarray(ankle), 3.0)
+    np.testing.assert_allclose(np.asarray(hip), 0.0)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)
+def test_sideways_pull_keeps_the_loaded_foot_flat_only_with_the_roll_split():
+    """A pull on the hand growing to 7 N sideways (either way) over 3 s, ankle strategy:
+    its lateral moment is past what two ankle rolls can carry before their feet roll
+    (about 2 x half the weight x 2.75 cm, 1.9 N·m, i.e. 5.7 N at the hand's height). With
+    each ankle taking half of it (split off, as built before) the foot the load moves
+    onto ends on its edge, two corners off the floor; with the roll split every corner of
+    that foot stays loaded through the last second."""
+    from mjxbal import envs
+    from mjxbal.envs.hoap2.balance import BalanceGains
+    from mjxbal.envs.hoap2.env import Hoap2Task
+    corners = {}
+    for split in (True, False):
+        env = envs.make("hoap2", episode_time=3.0, balance=BalanceGains(split_roll=split))
+        rates = jnp.array([[0.0, 7.0 / 3.0, 0.0], [0.0, -7.0 / 3.0, 0.0]])
+        tasks = jax.vmap(lambda p: Hoap2Task.make(pull=p))(rates)
+
+        def run(task, env=env):
+            def body(state, _):
+                state = env.step(state, jnp.int32(0), task)
+                return state, env.robot.sole_forces(state.data)
+            return jax.lax.scan(body, env.reset(jax.random.PRNGKey(0), task), None,
+                                env.max_steps)[1]
+
+        loads = np.asarray(jax.jit(jax.vmap(run))(tasks))
+        last = int(1.0 / env.dt)
+        # pulled left, the load moves onto the left foot (corners 0-3); right: 4-7
+        corners[split] = [loads[0, -last:, :4].min(0), loads[1, -last:, 4:].min(0)]
+    for loaded in corners[True]:
+        assert loaded.min() > 0.5
+    for loaded in corners[False]:
+        assert (loaded < 0.01).sum() == 2
+
+
 def test_hybrid_arm_presses_only_what_it_is_told_along_the_normal(stance):
     """The reach along the board exerts no force along the board's normal (the
     selection of the hybrid control): with nothing to press, the torques' force on the

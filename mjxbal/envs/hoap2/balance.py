@@ -6,7 +6,9 @@ physics rate.
 - Ankle strategy (compliant, the CoM moves): the ankle torques are a PD on the lean of
   the centre of mass about the ankles, soft enough that a sustained force displaces the
   CoM and the posture comes back when the force goes. Every other leg joint holds the
-  stance.
+  stance. In double stance a foot's ankle roll is kept within what that foot can carry
+  (its load times its half width, `roll_split`); the rest of the lateral moment goes to
+  the hip rolls, which move load from one foot to the other.
 - Hip strategy (the hips bend, the CoM is kept): as the ZMP nears the edge of the feet,
   the blend weight w rises from 0 to 1; the CoM lean gain rises by `keep_com`, the hip
   joints soften to `hip_soft` of their stiffness (the upper body yields to the pull) and
@@ -47,6 +49,8 @@ class BalanceGains:
     switch_from: float = 0.45     # ZMP at this fraction of the way to the sole's edge: w = 0 ...
     switch_to: float = 0.85       # ... and w = 1 here
     rns_damping: float = 0.5      # N·m·s/rad per hip joint toward the reactionless rate
+    split_roll: bool = True       # each ankle's roll kept within what its foot can carry ...
+    roll_margin: float = 0.01     # m: ... its centre of pressure this far inside its corners
 
 
 def smoothstep(x: jax.Array) -> jax.Array:
@@ -94,6 +98,25 @@ def hip_weight(model: Hoap2Model, data, gains: BalanceGains, hip: jax.Array) -> 
     return hip * smoothstep((u - gains.switch_from) / (gains.switch_to - gains.switch_from))
 
 
+def roll_split(model: Hoap2Model, data, gains: BalanceGains, roll: jax.Array
+               ) -> tuple[jax.Array, jax.Array]:
+    """The ankles' roll torques (2,: left, right) for a lateral moment asking `roll` of
+    each, and what the hip rolls add (2,). A flat foot's ankle can turn it by no more than
+    its load times its corners' half width before it rolls onto its edge (each foot's
+    centre of pressure is kept `roll_margin` inside); in double stance the rest of the
+    lateral moment goes to the legs' parallelogram sway (the hip rolls turning against
+    the ankles: the same moment on the body), which moves load from one foot to the
+    other instead of rolling either. With `split_roll` off the ankles take it all, as
+    built before: the feet then roll onto their edges long before the ZMP nears the edge
+    of the two soles' polygon."""
+    if not gains.split_roll:
+        return jnp.full(2, roll), jnp.zeros(2)
+    reach = jnp.maximum(model.corner_half_width - gains.roll_margin, 0.0)
+    limit = model.foot_loads(data) * reach
+    ankle = jnp.clip(roll, -limit, limit)
+    return ankle, -(roll - ankle)
+
+
 def lower_body(model: Hoap2Model, data, gains: BalanceGains, hip: jax.Array,
                lean_offset: jax.Array | None = None,
                carried_moment: jax.Array | None = None,
@@ -135,7 +158,9 @@ def lower_body(model: Hoap2Model, data, gains: BalanceGains, hip: jax.Array,
         pitch, roll = ix[f"{side}_hip_pitch"], ix[f"{side}_hip_roll"]
         tau = tau.at[pitch].add(gains.rns_damping * rns * (-trunk_rate[0] - qd[pitch]))
         tau = tau.at[roll].add(gains.rns_damping * rns * (trunk_rate[1] - qd[roll]))
-    for side in ("left", "right"):
+    ankle_roll, hip_roll = roll_split(model, data, gains, -push_back[1])
+    for i, side in enumerate(("left", "right")):
         tau = tau.at[ix[f"{side}_ankle_pitch"]].set(push_back[0])
-        tau = tau.at[ix[f"{side}_ankle_roll"]].set(-push_back[1])
+        tau = tau.at[ix[f"{side}_ankle_roll"]].set(ankle_roll[i])
+        tau = tau.at[ix[f"{side}_hip_roll"]].add(hip_roll[i])
     return tau, w

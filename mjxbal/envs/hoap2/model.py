@@ -97,6 +97,8 @@ class Hoap2Model:
         self.hand_body = m.body("right_hand").id
         self.fsr_sites = np.array([m.site(s).id for s in FSR_SITES])
         self.fsr_sensors = np.array([m.sensor_adr[m.sensor(s).id] for s in FSR_SITES])
+        # how far each sole's contact corners sit to either side of its ankle (m)
+        self.corner_half_width = float(np.abs(m.site_pos[self.fsr_sites, 1]).max())
         self.sponge_sensor = int(m.sensor_adr[m.sensor("sponge").id])
         self.feet = np.array([m.body(f"{s}_foot").id for s in SIDES])
         self.fail_bodies = np.array([m.body(b).id for b in FAILURE_POINTS])
@@ -124,6 +126,10 @@ class Hoap2Model:
     def sole_forces(self, data) -> jax.Array:
         """The eight FSR readings (N): left foot 0-3, right 4-7."""
         return data.sensordata[self.fsr_sensors]
+
+    def foot_loads(self, data) -> jax.Array:
+        """The floor's normal force on each foot (2,: left, right), N."""
+        return self.sole_forces(data).reshape(2, 4).sum(1)
 
     def zmp(self, data) -> tuple[jax.Array, jax.Array]:
         """The centre of pressure (2,) of the FSR readings on the floor, and their sum

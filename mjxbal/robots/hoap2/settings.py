@@ -55,6 +55,7 @@ class Hoap2StudySettings:
     com_limit: float = -0.01    # m the CoM may lean past the toes (negative: inside the soles)
     zmp_margin: float = 0.01    # m the ZMP is kept inside the heel and the toe
     demo_speed: float = 0.0     # m/s peak of the demonstrations (0: as scripted, slower)
+    split_roll: bool = True     # False: the ankle rolls take the whole lateral moment (as built before)
 
     def extra_problems(self) -> list[str]:
         out = [device_problem(self.devices),

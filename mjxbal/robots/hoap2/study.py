@@ -35,6 +35,7 @@ from mjxbal.agents import pd_mixture
 from mjxbal.agents.pd_mixture import PDMixtureConfig
 from mjxbal.batching import sharded_vmap, stack_trees
 from mjxbal.envs.hoap2 import arm as hoap2_arm
+from mjxbal.envs.hoap2.balance import BalanceGains
 from mjxbal.envs.hoap2.env import Hoap2Env, Hoap2Task
 from mjxbal.envs.hoap2.reproduce import ForceControl
 from mjxbal.loops.rollout import constant, rollout
@@ -77,6 +78,10 @@ OTHER_READINGS = (
             "soles)"),
     Reading("human speed", {"demo_speed": 0.4}, "the demonstrations at the paper's 0.4 m/s "
             "peak hand speed (Fig. 10), the faithful controller"),
+    Reading("ankle rolls carry the lateral moment", {"split_roll": False}, "the lower body "
+            "as built before: each ankle's roll takes half the lateral moment whatever its "
+            "foot's load, so the feet roll onto their edges (teaching, reproduction and "
+            "touches alike)"),
 )
 TRACED = frozenset({"force_kp", "force_ki", "zmp_feedback", "carry", "com_limit",
                     "zmp_margin", "demo_speed"})
@@ -113,6 +118,11 @@ def study_readings(s: Hoap2StudySettings) -> tuple[Reading, ...]:
             + (OTHER_READINGS if "readings" in s.parts else ()))
 
 
+def balance(s: Hoap2StudySettings) -> BalanceGains:
+    """The lower body's balance gains a study setting asks for."""
+    return BalanceGains(split_roll=s.split_roll)
+
+
 def force_control(s: Hoap2StudySettings) -> ForceControl:
     return ForceControl.make(kp=s.force_kp, ki=s.force_ki, zmp_feedback=s.zmp_feedback,
                              carry=s.carry, com_limit=s.com_limit, zmp_margin=s.zmp_margin)
@@ -144,7 +154,7 @@ def touch_path() -> tuple[np.ndarray, np.ndarray, float]:
 def touch(s: Hoap2StudySettings, runner: Runner) -> dict[str, Any]:
     """Each board's pose estimated from three touches of the sponge."""
     path, press, duration = touch_path()
-    env = envs.make("hoap2_teach", episode_time=duration)
+    env = envs.make("hoap2_teach", episode_time=duration, balance=balance(s))
     n = len(BOARDS)
     tasks = _board_tasks([path] * n, [press] * n, [duration] * n, list(BOARDS.values()),
                          [BOARD] * n, [ForceControl.make()] * n)
@@ -167,7 +177,7 @@ def teach(s: Hoap2StudySettings, runner: Runner, speeds: list[float],
     intended = [demos.path(n, demos.pace_for(n, v) if v > 0 else 1.0)
                 for v in speeds for n in demos.NAMES]
     durations = np.array([d for _, _, d in intended])
-    env = envs.make("hoap2_teach", episode_time=durations.max() + SETTLE_S)
+    env = envs.make("hoap2_teach", episode_time=durations.max() + SETTLE_S, balance=balance(s))
     n = len(intended)
     tasks = _board_tasks([p for p, _, _ in intended], [f for _, f, _ in intended], durations,
                          [BOARD] * n, [estimate] * n, [ForceControl.make()] * n)
@@ -212,7 +222,8 @@ def reproduce(s: Hoap2StudySettings, runner: Runner, rows: list[tuple[int, int, 
     """Each (demonstration row, board, controller) of `rows` reproduced on the robot by
     hybrid position/force control, on the board's estimate."""
     durations = taught["durations"]
-    env = envs.make("hoap2_reproduce", episode_time=durations.max() + SETTLE_S)
+    env = envs.make("hoap2_reproduce", episode_time=durations.max() + SETTLE_S,
+                    balance=balance(s))
     demo, board = [r[0] for r in rows], [r[1] for r in rows]
     tasks = _board_tasks(learned["position"][demo], learned["force"][demo], durations[demo],
                          touched["true"][board], touched["estimate"][board],
@@ -243,12 +254,12 @@ def teaching_readings(s: Hoap2StudySettings, runner: Runner) -> dict[str, Any]:
     def run_group(first: Hoap2StudySettings, group: list[Reading], runner: Runner) -> list:
         chosen = [readings.settings_for(s, r) for r in group]
         speeds = sorted({c.demo_speed for c in chosen})
-        touched = touch(s, runner)
-        taught = teach(s, runner, speeds, touched["estimate"][0])
-        learned = learn(s, taught)
+        touched = touch(first, runner)
+        taught = teach(first, runner, speeds, touched["estimate"][0])
+        learned = learn(first, taught)
         rows = [(speeds.index(c.demo_speed) * 4 + d, b, force_control(c))
                 for c in chosen for b in range(len(BOARDS)) for d in range(4)]
-        done = reproduce(s, runner, rows, taught, learned, touched)
+        done = reproduce(first, runner, rows, taught, learned, touched)
         out, per = [], len(BOARDS) * 4
         for g, c in enumerate(chosen):
             demo = [speeds.index(c.demo_speed) * 4 + d for d in range(4)]
@@ -271,7 +282,7 @@ STRATEGIES = ("ankle", "ankle_hip", "ankle_rns")   # the env's actions 0, 1, 2
 def pulls(s: Hoap2StudySettings, runner: Runner) -> dict[str, Any]:
     """A growing pull on the hand per direction, the ankle strategy alone, with the
     joint-space hip rule, and with the Reaction Null Space hip strategy."""
-    env = envs.make("hoap2", episode_time=s.max_pull_time)
+    env = envs.make("hoap2", episode_time=s.max_pull_time, balance=balance(s))
     k = len(STRATEGIES)
     angle = np.repeat(np.arange(s.directions) * 2 * np.pi / s.directions, k)
     hip = np.tile(np.arange(k, dtype=float), s.directions)
