@@ -359,3 +359,29 @@ def test_spot_cleaning_is_reproduced_standing_with_the_reference_force():
     assert abs(np.mean(true - ref[steady])) < 1.0
     assert np.sqrt(np.mean((true - ref[steady]) ** 2)) < 3.0
     assert np.sqrt(np.mean((feet - true) ** 2)) < 2.0
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)
+def test_teacher_drags_the_sponge_with_its_face_flat_on_the_board():
+    """The sponge's passive attachment lets its face follow the board, not turn over:
+    through the first 9 s of demonstration (b), past the turn where the pad of the
+    earlier model flipped onto its side (the attachment unlimited, its contacts 1 cm
+    either side of the middle), the sponge touches the board with its face (its middle
+    5 mm off the board, the contact spheres' radius) whenever it touches after the
+    one-second fade-in."""
+    from mjxbal import envs
+    from mjxbal.envs.hoap2.env import OBS_NAMES, Hoap2Task
+    from mjxbal.loops.rollout import constant, rollout
+    from mjxbal.robots.hoap2 import demos, study
+    col = {n: i for i, n in enumerate(OBS_NAMES)}
+    path, force, duration = demos.path("large")
+    env = envs.make("hoap2_teach", episode_time=9.0)
+    task = Hoap2Task.make(board=study.BOARD, path=path, force=force, duration=duration)
+    tr = jax.device_get(jax.jit(lambda t: rollout(env, constant(1), jax.random.PRNGKey(0), t,
+                                                  env.max_steps, keep_steps=True))(task))
+    assert tr.failed == 0
+    after_fade = np.arange(tr.obs.shape[0]) * env.dt > demos.FADE_S
+    touching = after_fade & (tr.obs[:, col["force_true"]] > 1.0)
+    assert touching[after_fade].mean() > 0.9
+    assert tr.obs[touching, col["n"]].max() < 0.007

@@ -33,7 +33,11 @@
   degrees), they stayed in, and every hoap2 figure since is computed with them; 12
   iterations exceed physics.MAX_UNROLL, so the step runs MJX's solver loop. The sponge (a pad with four contact spheres
   on its face) meets the whiteboard, a mocap box whose pose the env sets per episode, inside a touch site (the
-  true contact force the feet's estimate is judged against).
+  true contact force the feet's estimate is judged against). Its spheres sit at the face's corners (1.5 cm either
+  side of the middle) and its passive two-DOF attachment turns at most 45 degrees either way (a gimbal's working
+  range): with the spheres 1 cm either side and the attachment free, the friction on the dragged face, 2.5 cm ahead
+  of the attachment's axes, turned the pad over onto its side (sponge_b -0.27 to -2.15 rad in 0.6 s of a
+  demonstration) and the teacher's press then went into the robot instead of the board.
 -->
 <mujoco model="hoap2">
   <compiler angle="radian" autolimits="true"/>
@@ -120,18 +124,19 @@
                       mass="0.03"/>
                 <!-- the sponge on its passive two-DOF attachment -->
                 <body name="sponge_link" pos="0 0 -0.015">
-                  <joint name="sponge_a" axis="0 1 0" stiffness="0.05" damping="0.01"
-                         armature="0.0001"/>
-                  <joint name="sponge_b" axis="1 0 0" stiffness="0.05" damping="0.01"
-                         armature="0.0001"/>
-                  <!-- a flat pad: four contact spheres on its face, so that it lies flat on
-                       the board (a single sphere could not resist the attachment's turning) -->
+                  <joint name="sponge_a" axis="0 1 0" limited="true" range="-0.785 0.785"
+                         stiffness="0.05" damping="0.01" armature="0.0001"/>
+                  <joint name="sponge_b" axis="1 0 0" limited="true" range="-0.785 0.785"
+                         stiffness="0.05" damping="0.01" armature="0.0001"/>
+                  <!-- a flat pad: four contact spheres at its face's corners, so that it
+                       lies flat on the board (a single sphere could not resist the
+                       attachment's turning); the attachment turns 45 degrees either way -->
                   <geom name="sponge" type="box" pos="0 0 -0.012" size="0.015 0.015 0.006"
                         mass="0.03" rgba="1 0.85 0.2 1"/>
-                  <geom name="sponge_0" class="pad" pos="0.01 0.01 -0.02"/>
-                  <geom name="sponge_1" class="pad" pos="0.01 -0.01 -0.02"/>
-                  <geom name="sponge_2" class="pad" pos="-0.01 0.01 -0.02"/>
-                  <geom name="sponge_3" class="pad" pos="-0.01 -0.01 -0.02"/>
+                  <geom name="sponge_0" class="pad" pos="0.015 0.015 -0.02"/>
+                  <geom name="sponge_1" class="pad" pos="0.015 -0.015 -0.02"/>
+                  <geom name="sponge_2" class="pad" pos="-0.015 0.015 -0.02"/>
+                  <geom name="sponge_3" class="pad" pos="-0.015 -0.015 -0.02"/>
                   <site name="sponge" type="box" pos="0 0 -0.02" size="0.018 0.018 0.008"/>
                 </body>
               </body>
