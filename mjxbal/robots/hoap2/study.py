@@ -62,6 +62,9 @@ FAITHFUL = Reading("faithful", {}, "Fig. 7 as the text gives it: a feedback loop
                    "leaving the static force to the lean, the lean bounded inside the "
                    "support polygon (CoM 1 cm inside the toes, ZMP 1 cm inside heel and toe)")
 OTHER_READINGS = (
+    *(Reading(f"ZMP margin {cm:g} cm", {"zmp_margin": cm / 100.0}, "between the two: how "
+              "each goal moves with the margin (no margin is chosen from these rows)")
+      for cm in (1.25, 1.5, 1.75)),
     Reading("ZMP margin 2 cm", {"zmp_margin": 0.02}, "the margin is the paper's open "
             "choice: 2 cm instead of 1 cm (less force carried, more room to sway)"),
     Reading("leaning onto the board", {"com_limit": 1.0}, "Fig. 1(d-e) read as leaning on "
