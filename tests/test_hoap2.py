@@ -335,24 +335,32 @@ def test_angular_momentum_about_the_ankles_matches_native_mujoco(stance):
     assert float(jnp.abs(rates).max()) < 1e-6            # nothing moving, nothing to carry
 
 
+def _on_the_taught_board(env_name: str, demonstration: str, seconds: float, balance: int):
+    """One episode of `env_name` with `demonstration` on the taught board: the trace
+    (numpy, per-step observations), the observations' columns, the control period and
+    the demonstration's force reference (its samples and duration)."""
+    from mjxbal import envs
+    from mjxbal.envs.hoap2.env import OBS_NAMES, Hoap2Task
+    from mjxbal.loops.rollout import constant, rollout
+    from mjxbal.robots.hoap2 import demos, study
+    path, force, duration = demos.path(demonstration)
+    env = envs.make(env_name, episode_time=seconds)
+    task = Hoap2Task.make(board=study.BOARD, path=path, force=force, duration=duration)
+    tr = jax.device_get(jax.jit(lambda t: rollout(env, constant(balance),
+                                                  jax.random.PRNGKey(0), t, env.max_steps,
+                                                  keep_steps=True))(task))
+    return tr, {n: i for i, n in enumerate(OBS_NAMES)}, env.dt, (force, duration)
+
+
 @pytest.mark.slow
 @pytest.mark.timeout(900)
 def test_spot_cleaning_is_reproduced_standing_with_the_reference_force():
     """The faithful controller on the taught board, the spot demonstration as scripted:
     it stands, the true force follows the reference after the first contact, and the
     feet's estimate follows the true force."""
-    from mjxbal import envs
-    from mjxbal.envs.hoap2.env import OBS_NAMES, Hoap2Task
-    from mjxbal.loops.rollout import constant, rollout
-    from mjxbal.robots.hoap2 import demos, study
-    col = {n: i for i, n in enumerate(OBS_NAMES)}
-    path, force, duration = demos.path("spot")
-    env = envs.make("hoap2_reproduce", episode_time=6.0)
-    task = Hoap2Task.make(board=study.BOARD, path=path, force=force, duration=duration)
-    tr = jax.device_get(jax.jit(lambda t: rollout(env, constant(0), jax.random.PRNGKey(0), t,
-                                                  env.max_steps, keep_steps=True))(task))
+    tr, col, dt, (force, duration) = _on_the_taught_board("hoap2_reproduce", "spot", 6.0, 0)
     assert tr.failed == 0
-    t = np.arange(tr.obs.shape[0]) * env.dt
+    t = np.arange(tr.obs.shape[0]) * dt
     ref = np.interp(t, np.linspace(0, duration, force.size), force)
     steady = t > 2.0
     true, feet = tr.obs[steady, col["force_true"]], tr.obs[steady, col["force_feet"]]
@@ -370,18 +378,10 @@ def test_teacher_drags_the_sponge_with_its_face_flat_on_the_board():
     either side of the middle), the sponge touches the board with its face (its middle
     5 mm off the board, the contact spheres' radius) whenever it touches after the
     one-second fade-in."""
-    from mjxbal import envs
-    from mjxbal.envs.hoap2.env import OBS_NAMES, Hoap2Task
-    from mjxbal.loops.rollout import constant, rollout
-    from mjxbal.robots.hoap2 import demos, study
-    col = {n: i for i, n in enumerate(OBS_NAMES)}
-    path, force, duration = demos.path("large")
-    env = envs.make("hoap2_teach", episode_time=9.0)
-    task = Hoap2Task.make(board=study.BOARD, path=path, force=force, duration=duration)
-    tr = jax.device_get(jax.jit(lambda t: rollout(env, constant(1), jax.random.PRNGKey(0), t,
-                                                  env.max_steps, keep_steps=True))(task))
+    from mjxbal.robots.hoap2 import demos
+    tr, col, dt, _ = _on_the_taught_board("hoap2_teach", "large", 9.0, 1)
     assert tr.failed == 0
-    after_fade = np.arange(tr.obs.shape[0]) * env.dt > demos.FADE_S
+    after_fade = np.arange(tr.obs.shape[0]) * dt > demos.FADE_S
     touching = after_fade & (tr.obs[:, col["force_true"]] > 1.0)
     assert touching[after_fade].mean() > 0.9
     assert tr.obs[touching, col["n"]].max() < 0.007
