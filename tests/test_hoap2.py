@@ -335,8 +335,9 @@ def test_angular_momentum_about_the_ankles_matches_native_mujoco(stance):
     assert float(jnp.abs(rates).max()) < 1e-6            # nothing moving, nothing to carry
 
 
-def _on_the_taught_board(env_name: str, demonstration: str, seconds: float, balance: int):
-    """One episode of `env_name` with `demonstration` on the taught board: the trace
+def _on_the_taught_board(env_name: str, demonstration: str, seconds: float, strategy: int):
+    """One episode of `env_name` with `demonstration` on the taught board, under balance
+    `strategy` (the env's action: 0 ankle alone, 1 ankle + hip rule): the trace
     (numpy, per-step observations), the observations' columns, the control period and
     the demonstration's force reference (its samples and duration)."""
     from mjxbal import envs
@@ -346,7 +347,7 @@ def _on_the_taught_board(env_name: str, demonstration: str, seconds: float, bala
     path, force, duration = demos.path(demonstration)
     env = envs.make(env_name, episode_time=seconds)
     task = Hoap2Task.make(board=study.BOARD, path=path, force=force, duration=duration)
-    tr = jax.device_get(jax.jit(lambda t: rollout(env, constant(balance),
+    tr = jax.device_get(jax.jit(lambda t: rollout(env, constant(strategy),
                                                   jax.random.PRNGKey(0), t, env.max_steps,
                                                   keep_steps=True))(task))
     return tr, {n: i for i, n in enumerate(OBS_NAMES)}, env.dt, (force, duration)
