@@ -337,9 +337,9 @@ def test_angular_momentum_about_the_ankles_matches_native_mujoco(stance):
 
 def _on_the_taught_board(env_name: str, demonstration: str, seconds: float, strategy: int):
     """One episode of `env_name` with `demonstration` on the taught board, under balance
-    `strategy` (the env's action: 0 ankle alone, 1 ankle + hip rule): the trace
-    (numpy, per-step observations), the observations' columns, the control period and
-    the demonstration's force reference (its samples and duration)."""
+    `strategy` (the env's action: 0 ankle alone, 1 ankle + hip rule, 2 ankle + RNS): the
+    trace (numpy, per-step observations), the observations' columns, the control period
+    and the demonstration's force reference (its samples and duration)."""
     from mjxbal import envs
     from mjxbal.envs.hoap2.env import OBS_NAMES, Hoap2Task
     from mjxbal.loops.rollout import constant, rollout
@@ -380,7 +380,7 @@ def test_teacher_drags_the_sponge_with_its_face_flat_on_the_board():
     5 mm off the board, the contact spheres' radius) whenever it touches after the
     one-second fade-in."""
     from mjxbal.robots.hoap2 import demos
-    tr, col, dt, _ = _on_the_taught_board("hoap2_teach", "large", 9.0, 1)
+    tr, col, dt, _ = _on_the_taught_board("hoap2_teach", "large", 9.0, 2)
     assert tr.failed == 0
     after_fade = np.arange(tr.obs.shape[0]) * dt > demos.FADE_S
     touching = after_fade & (tr.obs[:, col["force_true"]] > 1.0)

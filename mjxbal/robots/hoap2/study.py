@@ -6,7 +6,8 @@ each ambiguous reading of the reproduction controller measured side by side.
    controller and every record then uses that estimate, the board stands where it is.
 1. Teaching: four demonstrations (`demos`) on the taught board, the teacher's force on
    the hand pulling the sponge along a path while pressing, the arm compliant, the lower
-   body balancing (ankle + hip); each recorded as the sponge's position and the board's
+   body balancing (ankle + hip by Reaction Null Space, as in the paper's demonstration
+   phase; the touches too); each recorded as the sponge's position and the board's
    normal force in the board's (estimated) frame, resampled to `samples` points; a
    demonstration during which the robot fell is kept up to 0.5 s before the fall.
 2. Learning: a mixture of K PD attractors per demonstration for the position (3-D) and
@@ -17,7 +18,8 @@ each ambiguous reading of the reproduction controller measured side by side.
 
 A reading (`READINGS`) changes the force controller or the demonstrations' speed; every
 field it changes is an array of the tasks, so all readings run as rows of the same
-programs. And the pulls: a steady force on the hand growing at `pull_rate` N/s in each
+programs (those that change the lower body or its strategy while taught run as groups
+of their own). And the pulls: a steady force on the hand growing at `pull_rate` N/s in each
 of `directions`, ankle strategy alone against ankle + hip, until the robot falls.
 Every simulation is a vmapped MJX rollout in checkpointed blocks.
 """
@@ -85,6 +87,9 @@ OTHER_READINGS = (
             "as built before: each ankle's roll takes half the lateral moment whatever its "
             "foot's load, so the feet roll onto their edges (teaching, reproduction and "
             "touches alike)"),
+    Reading("taught under the joint-space hip rule", {"teach_hip": 1}, "the demonstration "
+            "phase's balance as built before: ankle + hip by the joint-space rule instead "
+            "of Reaction Null Space, while touched and taught"),
 )
 TRACED = frozenset({"force_kp", "force_ki", "zmp_feedback", "carry", "com_limit",
                     "zmp_margin", "demo_speed"})
@@ -93,7 +98,8 @@ TRACED = frozenset({"force_kp", "force_ki", "zmp_feedback", "carry", "com_limit"
 def episodes(runner: Runner, name: str, env: Hoap2Env, tasks: Hoap2Task, hips: np.ndarray,
              chunk: int, devices: int) -> Any:
     """One `env.max_steps` episode per task, the balance chosen by its row of `hips` (the
-    env's action: 0 ankle strategy alone, 1 ankle + hip), with per-step observations
+    env's action: 0 ankle strategy alone, 1 ankle + hip by the joint-space rule, 2 by
+    Reaction Null Space), with per-step observations
     (numpy)."""
     def block(shared, task, hip):
         del shared
@@ -162,7 +168,8 @@ def touch(s: Hoap2StudySettings, runner: Runner) -> dict[str, Any]:
     tasks = _board_tasks([path] * n, [press] * n, [duration] * n, list(BOARDS.values()),
                          [BOARD] * n, [ForceControl.make()] * n)
     runner.log(f"touching {n} boards at {len(TOUCH_MARKS)} marks each")
-    trace = episodes(runner, "touch", env, tasks, np.ones(n), s.chunk, s.devices)
+    trace = episodes(runner, "touch", env, tasks, np.full(n, s.teach_hip), s.chunk,
+                     s.devices)
     steps = [int(round((i * TOUCH_HOLD_S + TOUCH_READ_S) / env.dt)) for i in range(3)]
     local = trace.obs[:, steps, :3]      # in the reference frame BOARD
     to_world = jax.vmap(lambda x: hoap2_arm.from_board(x, jnp.asarray(BOARD, jnp.float32)))
@@ -185,7 +192,8 @@ def teach(s: Hoap2StudySettings, runner: Runner, speeds: list[float],
     tasks = _board_tasks([p for p, _, _ in intended], [f for _, f, _ in intended], durations,
                          [BOARD] * n, [estimate] * n, [ForceControl.make()] * n)
     runner.log(f"teaching: {n} demonstrations ({env.max_steps} steps each)")
-    trace = episodes(runner, "teach", env, tasks, np.ones(n), s.chunk, s.devices)
+    trace = episodes(runner, "teach", env, tasks, np.full(n, s.teach_hip), s.chunk,
+                     s.devices)
     # a demonstration during which the robot fell is kept up to just before the fall
     fell_at = np.where(trace.failed > 0, trace.end_step * env.dt, np.inf)
     kept = np.minimum(durations, fell_at - SETTLE_S)
