@@ -186,6 +186,21 @@ def test_board_pose_from_three_touches_is_exact():
     assert flipped[3] == pytest.approx(est[3], abs=1e-5)   # the normal faces the robot
 
 
+def test_the_faithful_study_is_taught_under_rns_and_the_rule_is_a_group_of_its_own():
+    """The paper's demonstration phase balances by Reaction Null Space (the env's action
+    2); the reading taught under the joint-space rule must teach again, so it cannot
+    share the faithful group's teaching program."""
+    from mjxbal.robots.hoap2 import study
+    from mjxbal.robots.hoap2.settings import Hoap2StudySettings
+    from mjxbal.runner import readings
+    s = Hoap2StudySettings(parts=("teaching", "readings"))
+    assert s.teach_hip == study.STRATEGIES.index("ankle_rns")
+    rule = next(r for r in study.OTHER_READINGS if r.overrides.get("teach_hip") is not None)
+    assert readings.settings_for(s, rule).teach_hip == study.STRATEGIES.index("ankle_hip")
+    groups = readings.groups(study.study_readings(s), study.TRACED)
+    assert [rule] in groups and groups[0][0] is study.FAITHFUL
+
+
 def test_demonstrations_at_human_speed_peak_at_the_papers_0_4_m_per_s():
     from mjxbal.robots.hoap2 import demos
     for name in demos.NAMES:
