@@ -395,7 +395,9 @@ def test_teacher_drags_the_sponge_with_its_face_flat_on_the_board():
     5 mm off the board, the contact spheres' radius) whenever it touches after the
     one-second fade-in."""
     from mjxbal.robots.hoap2 import demos
-    tr, col, dt, _ = _on_the_taught_board("hoap2_teach", "large", 9.0, 2)
+    from mjxbal.robots.hoap2.settings import Hoap2StudySettings
+    taught_under = Hoap2StudySettings().teach_hip      # the study's balance while taught
+    tr, col, dt, _ = _on_the_taught_board("hoap2_teach", "large", 9.0, taught_under)
     assert tr.failed == 0
     after_fade = np.arange(tr.obs.shape[0]) * dt > demos.FADE_S
     touching = after_fade & (tr.obs[:, col["force_true"]] > 1.0)
