@@ -1,9 +1,8 @@
 """Several processes, one sweep (`jax.distributed` over gloo on localhost): two processes
 of one device each give the table of one process (test_sweep_cli.py: = two devices); a
 killed peer ends the run with one line instead of a hang; bad cluster flags are one
-line, exit code 2."""
+line, exit code 2. (nao's DQN sweep as two processes: tests/test_devices.py.)"""
 import json
-import os
 import socket
 import subprocess
 import sys
@@ -21,13 +20,9 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-NAO = ["--robot", "nao", "--directions", "2", "--resolution", "0.1", "--max-impulse", "0.2",
-       "--seeds", "2", "--episodes", "3"]
-
-
-def start(out, port, process_id, *extra, sweep=TINY):
+def start(out, port, process_id, *extra):
     return subprocess.Popen(
-        [sys.executable, "-m", "mjxbal.sweep", *sweep, "--out", str(out),
+        [sys.executable, "-m", "mjxbal.sweep", *TINY, "--out", str(out),
          "--coordinator", f"localhost:{port}", "--num-processes", "2",
          "--process-id", str(process_id), *extra],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -95,25 +90,6 @@ def test_a_killed_peer_ends_the_run_with_one_line(two_processes, tmp_path, victi
     lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith("[")]
     assert survivor.returncode == 3 and len(lines) == 1 and "error:" in lines[0], err[-2000:]
     assert waited < 60
-
-
-@pytest.mark.slow  # the DQN's programs of its own: minutes of compiling, twice
-@pytest.mark.timeout(900)
-def test_two_processes_give_the_nao_two_device_table(tmp_path):
-    port = free_port()
-    procs = [start(tmp_path / "two", port, i, sweep=NAO) for i in (1, 0)]
-    try:
-        results = [p.communicate(timeout=800) for p in procs]
-    finally:
-        for p in procs:
-            p.kill()
-    assert [p.returncode for p in procs] == [0, 0], [r[1][-2000:] for r in results]
-    r = subprocess.run([sys.executable, "-m", "mjxbal.sweep", *NAO, "--devices", "2",
-                        "--out", str(tmp_path / "one")], capture_output=True, text=True,
-                       timeout=800,
-                       env={**os.environ, "XLA_FLAGS": "--xla_force_host_platform_device_count=2"})
-    assert r.returncode == 0, r.stderr[-2000:]
-    assert rows(tmp_path / "two") == rows(tmp_path / "one")
 
 
 @pytest.mark.parametrize("args", [

@@ -217,7 +217,9 @@ def test_learning_falls_and_points_upright():
 
 @pytest.mark.slow
 @pytest.mark.timeout(1800)
-def test_tiny_experiment_and_sweep_run_end_to_end(tmp_path):
+def test_tiny_experiments_run_end_to_end(tmp_path):
+    """`python -m mjxbal.experiments darwin`, tiny: learning, the board and the ramps. (The
+    darwin sweep's end-to-end run is tests/test_devices.py's, which runs it twice.)"""
     r = _cli("mjxbal.experiments", "darwin", "--seeds", "2", "--trials", "2",
              "--transfer-trials", "1", "--board-seeds", "1", "--ramp-seeds", "1",
              "--max-slope", "1", "--out", str(tmp_path / "x"), timeout=900)
@@ -226,9 +228,3 @@ def test_tiny_experiment_and_sweep_run_end_to_end(tmp_path):
     assert {"learning", "board", "ramps"} <= set(payload)
     for f in ("learning.png", "board.png", "ramps.png", "ramps.csv", "learning.csv"):
         assert (tmp_path / "x" / f).exists()
-    r = _cli("mjxbal.sweep", "--robot", "darwin", "--seeds", "1", "--trials", "2",
-             "--directions", "2", "--resolution", "0.5", "--max-impulse", "1.0",
-             "--out", str(tmp_path / "s"), timeout=900)
-    assert r.returncode == 0, r.stderr[-2000:]
-    rows = json.loads((tmp_path / "s" / "sweep.json").read_text())["rows"]
-    assert len(rows) == 2 and {"gait_impulse", "rl_impulse"} <= set(rows[0])

@@ -6,6 +6,7 @@ that do not divide evenly are included. Runs in a subprocess, where the device c
 be set. The Q-learning loop (its shared table updated from a replicated copy of the
 transitions) and greedy evaluation on two devices are checked end to end by
 tests/test_sweep_cli.py::test_two_devices_give_the_one_device_table."""
+import json
 import os
 import subprocess
 import sys
@@ -62,7 +63,9 @@ def test_one_and_two_devices_give_the_same_numbers():
 
 
 # Every robot's tiny run, learning included, at two chunk sizes and (but darwin) on one
-# device against two (forced host) devices. XLA compiles without fused multiply-adds
+# device against two (forced host) devices; nao's also as two processes of one device each
+# (`jax.distributed` over gloo on localhost). The first run is also the robot's sweep end
+# to end (`CHECKS`: its table and files), which no other test runs. XLA compiles without fused multiply-adds
 # (`devices.exact_arithmetic`), so on one device every row is the same bits at any chunk
 # size, and the tables, the training counts and the learned outcomes must be equal, not
 # close. Darwin runs on one device both times: a program split over two devices rounds
@@ -80,9 +83,25 @@ RUNS = {
                 "--directions", "2", "--resolution", "0.5", "--max-impulse", "1.0"],
                "--chunk", ("8", "2"), ("1", "1")),
     "hoap2": (["mjxbal.sweep", "--robot", "hoap2", "--directions", "2", "--resolution", "1.0",
-               "--max-impulse", "2.0"], "--chunk", ("8", "3"), ("1", "2")),
+               "--max-impulse", "2.0", "--horizon", "0.5"], "--chunk", ("8", "3"), ("1", "2")),
     "arm": (["mjxbal.experiments", "arm", "--parts", "hammer", "--seeds", "3", "--episodes",
              "40", "--train-steps", "6000"], None, (None, None), ("1", "2")),
+}
+
+
+def _sweep_rows(out, controllers):
+    """The sweep's rows, checked to carry an impulse per controller."""
+    rows = json.loads((out / "sweep.json").read_text())["rows"]
+    assert len(rows) == 2 and {f"{c}_impulse" for c in controllers} <= set(rows[0])
+    for f in ("sweep.csv", "polar.png", "survival.png"):
+        assert (out / f).stat().st_size > 0
+    return rows
+
+
+CHECKS = {   # what the first run must have written, beside being the second's result
+    "darwin": lambda out: (_sweep_rows(out, ("gait", "rl")), (out / "learning.png").exists()),
+    "hoap2": lambda out: _sweep_rows(out, ("ankle", "ankle_hip", "ankle_rns")),
+    "nao": lambda out: _sweep_rows(out, ("arms_still", "adhoc", "dqn")),
 }
 TIMINGS = ("wall", "compile", "per_s", "timings", "programs", "versions")
 SETTINGS = {"devices", "processes", "chunk"}
@@ -102,8 +121,6 @@ def _stable(tree):
 
 
 def _result(out):
-    import json
-
     files = sorted(p for p in out.glob("*.json") if p.name != "readings.json")
     return {p.name: _stable(json.loads(p.read_text())) for p in files}
 
@@ -123,4 +140,30 @@ def test_a_tiny_run_gives_one_result_across_chunk_sizes_and_devices(robot, tmp_p
                            env=env)
         assert r.returncode == 0, r.stderr[-3000:]
         found.append(_result(out))
+    if robot in CHECKS:
+        assert all(CHECKS[robot](tmp_path / "run0"))
     assert found[0] == found[1]
+    if robot == "nao":
+        two = _two_processes([*args, chunk_flag, chunks[1]], tmp_path / "two")
+        assert _sweep_rows(two, ("dqn",)) == _sweep_rows(tmp_path / "run0", ("dqn",))
+
+
+def _two_processes(args, out):
+    """`args` run as two processes of one device each; returns the folder written."""
+    import socket
+
+    with socket.socket() as sock:
+        sock.bind(("localhost", 0))
+        port = sock.getsockname()[1]
+    procs = [subprocess.Popen([sys.executable, "-m", *args, "--out", str(out), "--coordinator",
+                               f"localhost:{port}", "--num-processes", "2", "--process-id",
+                               str(i)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for i in (1, 0)]
+    try:
+        results = [p.communicate(timeout=800) for p in procs]
+    finally:
+        for p in procs:
+            p.kill()
+    assert [p.returncode for p in procs] == [0, 0], [r[1][-2000:] for r in results]
+    assert json.loads((out / "sweep.json").read_text())["meta"]["processes"] == 2
+    return out

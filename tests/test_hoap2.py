@@ -156,7 +156,9 @@ def test_bad_hoap2_input_gives_one_line_and_exit_2(args):
 
 @pytest.mark.slow
 @pytest.mark.timeout(1800)
-def test_tiny_experiment_and_sweep_run_end_to_end(tmp_path):
+def test_tiny_pulls_run_end_to_end(tmp_path):
+    """`python -m mjxbal.experiments hoap2 --parts pulls`, tiny. (The hoap2 sweep's
+    end-to-end run is tests/test_devices.py's, which runs it twice.)"""
     r = _cli("mjxbal.experiments", "hoap2", "--parts", "pulls", "--directions", "2",
              "--pull-rate", "4", "--out", str(tmp_path / "x"), timeout=900)
     assert r.returncode == 0, r.stderr[-2000:]
@@ -164,13 +166,6 @@ def test_tiny_experiment_and_sweep_run_end_to_end(tmp_path):
     assert len(payload["pulls"]["rows"]) == 2
     assert {"ankle_n", "ankle_hip_n", "ankle_rns_n"} <= set(payload["pulls"]["rows"][0])
     assert (tmp_path / "x" / "pulls.png").exists()
-    r = _cli("mjxbal.sweep", "--robot", "hoap2", "--directions", "2", "--resolution", "1",
-             "--max-impulse", "2", "--horizon", "0.5", "--out", str(tmp_path / "s"),
-             timeout=900)
-    assert r.returncode == 0, r.stderr[-2000:]
-    rows = json.loads((tmp_path / "s" / "sweep.json").read_text())["rows"]
-    assert len(rows) == 2
-    assert {"ankle_impulse", "ankle_hip_impulse", "ankle_rns_impulse"} <= set(rows[0])
 
 
 def test_board_pose_from_three_touches_is_exact():
