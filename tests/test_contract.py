@@ -2,8 +2,8 @@
 control period and `sim_dt` the physics step, a reset with the declared shapes and the
 default task when none is given, a wrong action refused at trace time in one clear
 message; and, in the slow stage (tracing each env's vmapped step takes 10-30 s), jit
-and vmap of reset/step with the declared shapes and its physics step equal to native
-MuJoCo's on the states the env's own controllers visit."""
+and vmap of reset/step with the declared shapes, and its physics step equal to native
+MuJoCo's on the states the env's own controllers visit, in one program."""
 import functools
 
 import jax
@@ -48,20 +48,6 @@ def test_env_declares_the_contract(name):
     assert set(one.metrics) == set(env.metric_names)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("name", ENVS)
-def test_reset_and_step_jit_and_vmap_with_the_declared_shapes(name):
-    env = _env(name)
-    keys = jax.random.split(jax.random.PRNGKey(0), 3)
-    tasks = jax.tree.map(lambda x: jnp.broadcast_to(x, (3,) + jnp.shape(x)), env.default_task())
-    batch = jax.eval_shape(jax.jit(jax.vmap(env.reset)), keys, tasks)
-    after = jax.eval_shape(jax.jit(jax.vmap(env.step)), batch, _action(env, 3), tasks)
-    assert after.obs.shape == (3, env.observation_size)
-    assert after.done.shape == after.reward.shape == after.failed.shape == (3,)
-    assert after.step.dtype == jnp.int32
-    assert set(after.metrics) == set(env.metric_names)
-
-
 @pytest.mark.parametrize("name", ENVS)
 def test_a_wrong_action_is_refused_when_traced(name):
     env = _env(name)
@@ -79,22 +65,29 @@ def test_a_wrong_action_is_refused_when_traced(name):
 @pytest.mark.slow
 @pytest.mark.timeout(900)
 @pytest.mark.parametrize("name", ENVS)
-def test_the_physics_step_is_native_mujocos_on_visited_states(name):
-    """A few control steps of the env's own controllers, then from each visited state one
+def test_jit_and_vmap_give_the_declared_shapes_and_native_mujocos_physics(name):
+    """Three worlds, vmapped and jitted, take a few control steps of the env's own
+    controllers: the state has the declared shapes; then from each visited state one
     more physics step with the same controls and applied forces, MJX against
-    `mujoco.mj_step`."""
+    `mujoco.mj_step`. (One program for both: tracing an env's vmapped step is most of
+    the cost.)"""
     from mjxbal import physics
 
     env = _env(name)
     m = env.mj_model
+    tasks = jax.tree.map(lambda x: jnp.broadcast_to(x, (3,) + jnp.shape(x)), env.default_task())
 
-    def visit(key):
+    def visit(key, task):
         def body(s, _):
-            nxt = env.step(s, _action(env), None)
+            nxt = env.step(s, _action(env), task)
             return nxt, nxt.data
-        return jax.lax.scan(body, env.reset(key), None, length=3)[1]
+        return jax.lax.scan(body, env.reset(key, task), None, length=3)
 
-    visited = jax.jit(visit)(jax.random.PRNGKey(1))
+    after, visited = jax.jit(jax.vmap(visit))(jax.random.split(jax.random.PRNGKey(1), 3), tasks)
+    assert after.obs.shape == (3, env.observation_size) and after.obs.dtype == jnp.float32
+    assert after.done.shape == after.reward.shape == after.failed.shape == (3,)
+    assert after.step.dtype == jnp.int32 and set(after.metrics) == set(env.metric_names)
+    visited = jax.tree.map(lambda x: x[0], visited)   # the first world's three states
     stepped = jax.jit(jax.vmap(lambda d: physics.step(env.model, d)))(visited)
     d = mujoco.MjData(m)
     for i in range(3):
