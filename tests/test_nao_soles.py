@@ -51,3 +51,20 @@ def test_the_poles_catch_the_head_before_the_fall_angle():
     first = int(np.argmax(pole))
     assert np.abs(pitch[first:]).max() < 0.45
     assert np.isfinite(pitch).all()
+
+
+def test_each_sole_reading_trains_on_the_sole_it_names():
+    """The study's sole readings (`--parts soles`) build their training env on their own
+    sole and the paper's readings on the chosen one: the glue the end-to-end run
+    (tests/test_nao_sweep.py, the paper's readings only) leaves out."""
+    from mjxbal.robots.nao import study
+    from mjxbal.robots.nao.settings import NaoStudySettings
+    from mjxbal.runner import readings
+    shapes = soles.candidates()
+    chosen = next(iter(shapes))
+    s = NaoStudySettings(parts=("paper", "soles"))
+    got = {r.name: study._env_for(readings.settings_for(s, r), shapes, chosen).config.sole
+           for r in study.study_readings(s)}
+    for r in study.SOLE_READINGS:
+        assert got.pop(r.name) == shapes[r.name] != shapes[chosen]
+    assert got and all(sole == shapes[chosen] for sole in got.values())
