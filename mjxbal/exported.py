@@ -7,8 +7,11 @@ programs is most of their compile time. Here each program the runner compiles is
 exported (its StableHLO, serialised) beside the XLA cache, under a key made of
 everything the program is a function of: the job's settings and package versions, the
 program's name, its arguments' shapes and structure, mjxbal's own source files, the
-XLA flags and the device count. The next run with the same key deserialises it and
-lowers only the call, and XLA's compile is then a cache hit too.
+XLA flags, the device count and every native model put on a device so far in the
+process (`note_model`: a program closes over its env's model arrays, which a script may
+change at run time, e.g. a patched loader sweeping a friction, without changing a source
+file or a setting). The next run with the same key deserialises it and lowers only the
+call, and XLA's compile is then a cache hit too.
 
 The program is exported on its arguments' leaves and the output's structure kept
 beside it (pickled), so that mjxbal's pytrees need no serialisation of their own; it is
@@ -33,6 +36,19 @@ from mjxbal.batching import device_mesh
 from mjxbal.files import atomic_write, folder_digest
 
 ENV_SWITCH = "MJXBAL_EXPORTED"   # "0": trace every program, as without the store
+_MODELS: set[str] = set()        # digests of the native models put on a device here
+
+
+def note_model(digest: str) -> None:
+    """Count a native model (`digest`: of its whole binary, `envs.base.put_model`) among
+    what this process's programs may close over, for the keys of the programs compiled
+    from now on."""
+    _MODELS.add(digest)
+
+
+def models_digest() -> str:
+    """One hash of every model noted so far (the order they were put in aside)."""
+    return hashlib.sha256("".join(sorted(_MODELS)).encode()).hexdigest()[:32]
 
 
 @lru_cache(maxsize=1)
@@ -43,15 +59,17 @@ def source_digest() -> str:
                          (".py", ".xml"))
 
 
-def for_job(stamp: dict[str, Any], xla_cache: str | None = None) -> "ProgramStore | None":
+def for_job(stamp: dict[str, Any], xla_cache: str | None = None, models: bool = True
+            ) -> "ProgramStore | None":
     """The store for a job (`stamp`: its settings and versions), beside the persistent
     XLA cache (`xla_cache`, else the one jax is configured with), when that cache is on;
     None when it is off, when the job runs on several processes, or when
-    $MJXBAL_EXPORTED is 0."""
+    $MJXBAL_EXPORTED is 0. `models`: key its programs by the models put so far too (off
+    only where the stamp holds the one env's arrays already)."""
     xla_cache = xla_cache or jax.config.jax_compilation_cache_dir
     if not xla_cache or os.environ.get(ENV_SWITCH, "1") == "0" or jax.process_count() > 1:
         return None
-    return ProgramStore(stamp, xla_cache.rstrip(os.sep) + "-exported")
+    return ProgramStore(stamp, xla_cache.rstrip(os.sep) + "-exported", models)
 
 
 def storable(args: tuple) -> bool:
@@ -69,9 +87,10 @@ def storable(args: tuple) -> bool:
 class ProgramStore:
     """Exported programs of one job (`stamp`: its settings and versions, JSON values)."""
 
-    def __init__(self, stamp: dict[str, Any], folder: str):
+    def __init__(self, stamp: dict[str, Any], folder: str, models: bool = True):
         self.folder = folder
         self.stamp = json.dumps(stamp, sort_keys=True, default=str)
+        self.models = models   # whether the models put so far are part of each key
 
     def key(self, what: str, leaves: list[Any], in_tree: Any) -> str:
         """The program's key: what it is a function of (see the module)."""
@@ -82,7 +101,8 @@ class ProgramStore:
         tree = hashlib.sha256(pickle.dumps(in_tree)).hexdigest()
         text = json.dumps([self.stamp, what, shapes, tree, source_digest(),
                            os.environ.get("XLA_FLAGS", ""), jax.device_count(),
-                           bool(jax.config.jax_enable_x64)])
+                           bool(jax.config.jax_enable_x64),
+                           models_digest() if self.models else None])
         return hashlib.sha256(text.encode()).hexdigest()[:32]
 
     def compile(self, fn: Callable[..., Any], args: tuple, what: str

@@ -100,6 +100,31 @@ def test_store_only_with_the_xla_cache_and_not_switched_off(monkeypatch):
         assert exported.for_job({}) is None
 
 
+def test_a_model_changed_at_run_time_keys_the_jobs_programs_apart(tmp_path):
+    """A job's programs close over its envs' model arrays: a native model put changed (a
+    friction, as a script's patched loader would) changes the key of every program
+    compiled after it, so a program exported for the unchanged model is not loaded;
+    the same model put again changes nothing. The library's batched steps, whose stamp
+    holds their env's arrays, are keyed without it."""
+    import mujoco
+
+    from mjxbal.envs import base
+
+    m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><geom size="0.1"/></worldbody></mujoco>')
+    job = ProgramStore({"job": "toy"}, str(tmp_path))
+    library = ProgramStore({"job": "toy"}, str(tmp_path), models=False)
+    leaves, tree = jax.tree.flatten(_args())
+    keys = lambda: (job.key("toy", leaves, tree), library.key("toy", leaves, tree))  # noqa: E731
+    base.put_model(m)
+    before = keys()
+    base.put_model(m)
+    assert keys() == before
+    m.geom_friction[0, 0] = 0.3
+    base.put_model(m)
+    after = keys()
+    assert after[0] != before[0] and after[1] == before[1]
+
+
 @pytest.mark.slow
 def test_sweep_twice_through_the_store_and_without_it(tmp_path, python):
     """The same small `ars` sweep three times: tracing and exporting, loading, and with

@@ -8,6 +8,7 @@ it can be jitted, vmapped over its tasks and scanned over time.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import io
 from importlib import resources
 from typing import Any, Callable
@@ -22,7 +23,7 @@ import numpy as np
 with contextlib.redirect_stdout(io.StringIO()):
     from mujoco import mjx
 
-from mjxbal import physics  # noqa: E402  (after the quiet mjx import)
+from mjxbal import exported, physics  # noqa: E402  (after the quiet mjx import)
 
 
 def asset_path(name: str) -> str:
@@ -41,8 +42,17 @@ def uncommitted(tree: Any) -> Any:
 
 def put_model(mj_model: mujoco.MjModel) -> mjx.Model:
     """`mjx.put_model`, uncommitted (put on this process's own device first: MJX's
-    default is `jax.devices()[0]`, another process's in a multi-process job)."""
+    default is `jax.devices()[0]`, another process's in a multi-process job), and noted
+    for the keys of the programs exported from now on (`exported.note_model`)."""
+    exported.note_model(model_digest(mj_model))
     return uncommitted(mjx.put_model(mj_model, device=jax.local_devices()[0]))
+
+
+def model_digest(mj_model: mujoco.MjModel) -> str:
+    """A hash of the whole native model (its MJB binary: every array and option)."""
+    binary = np.empty(mujoco.mj_sizeModel(mj_model), np.uint8)
+    mujoco.mj_saveModel(mj_model, None, binary)
+    return hashlib.sha256(binary.tobytes()).hexdigest()[:32]
 
 
 def put_data(mj_model: mujoco.MjModel, mj_data: mujoco.MjData) -> mjx.Data:

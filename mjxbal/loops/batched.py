@@ -52,7 +52,7 @@ def jit_vmap(method: Callable[..., Any], cache_dir: str | None = None) -> Callab
         raise TypeError(f"jit_vmap takes an env's bound reset or step (env.step), not {method!r}")
     batched = jax.vmap(method)
     store = exported.for_job({"env": env_fingerprint(env), "method": name,
-                              "versions": stack.COUPLED}, cache_dir)
+                              "versions": stack.COUPLED}, cache_dir, models=False)
     if store is None:
         return jax.jit(batched)
     programs: dict[Any, Callable[..., Any]] = {}
