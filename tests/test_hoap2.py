@@ -268,31 +268,6 @@ def test_ankle_roll_kept_within_what_each_foot_carries(stance):
     np.testing.assert_allclose(np.asarray(hip), 0.0)
 
 
-def test_pitch_split_keeps_each_foot_within_its_toes_and_heels_and_the_total(stance):
-    """Each ankle's pitch torque stays within its load times its toe (heel) reach less the
-    margin, what one foot cannot carry goes to the other, and the two always add up to
-    the ask (what neither can carry is shared equally); with the split off (the default)
-    both take it."""
-    from mjxbal.envs.hoap2.balance import BalanceGains, pitch_split
-    r, d = stance
-    assert (r.corner_ahead, r.corner_behind) == pytest.approx((0.0575, 0.0375))
-    gains = BalanceGains(roll_margin=0.01, split_pitch=True)
-    uneven = d.replace(sensordata=d.sensordata.at[r.fsr_sensors[:4]].multiply(0.25))
-    loads = np.asarray(r.foot_loads(uneven))
-    hi, lo = loads * (0.0575 - 0.01), -loads * (0.0375 - 0.01)
-    for ask in (0.05, 0.6, -0.3, 3.0, -3.0):
-        got = np.asarray(pitch_split(r, uneven, gains, jnp.float32(ask)))
-        assert got.sum() == pytest.approx(2 * ask, rel=1e-5)
-        if lo.sum() <= 2 * ask <= hi.sum():
-            assert np.all(got <= hi + 1e-6) and np.all(got >= lo - 1e-6)
-        if lo.max() <= ask <= hi.min():
-            np.testing.assert_allclose(got, ask, rtol=1e-6)
-    got = np.asarray(pitch_split(r, uneven, gains, jnp.float32(-0.3)))
-    assert got[0] == pytest.approx(lo[0], rel=1e-5)   # the light left foot at its heel bound
-    off = pitch_split(r, uneven, BalanceGains(), jnp.float32(-0.3))
-    np.testing.assert_allclose(np.asarray(off), -0.3)
-
-
 @pytest.mark.slow
 @pytest.mark.timeout(900)
 def test_sideways_pull_keeps_the_loaded_foot_flat_only_with_the_roll_split():

@@ -8,9 +8,7 @@ physics rate.
   CoM and the posture comes back when the force goes. Every other leg joint holds the
   stance. In double stance a foot's ankle roll is kept within what that foot can carry
   (its load times its half width, `roll_split`); the rest of the lateral moment goes to
-  the hip rolls, which move load from one foot to the other. Both ankles take the same
-  pitch torque; `pitch_split` (off by default, a reading of the study) keeps each within
-  its load times its toe or heel reach and gives the rest to the other ankle.
+  the hip rolls, which move load from one foot to the other.
 - Hip strategy (the hips bend, the CoM is kept): as the ZMP nears the edge of the feet,
   the blend weight w rises from 0 to 1; the CoM lean gain rises by `keep_com`, the hip
   joints soften to `hip_soft` of their stiffness (the upper body yields to the pull) and
@@ -53,7 +51,6 @@ class BalanceGains:
     rns_damping: float = 0.5      # N·m·s/rad per hip joint toward the reactionless rate
     split_roll: bool = True       # each ankle's roll kept within what its foot can carry ...
     roll_margin: float = 0.01     # m: ... its centre of pressure this far inside its corners
-    split_pitch: bool = False     # each ankle's pitch too, the rest to the other foot
 
 
 def smoothstep(x: jax.Array) -> jax.Array:
@@ -120,27 +117,6 @@ def roll_split(model: Hoap2Model, data, gains: BalanceGains, roll: jax.Array
     return ankle, -(roll - ankle)
 
 
-def pitch_split(model: Hoap2Model, data, gains: BalanceGains, pitch: jax.Array) -> jax.Array:
-    """The ankles' pitch torques (2,: left, right) for `pitch` asked of each. A flat
-    foot's ankle can pitch it by no more than its load times the reach of its toe (or
-    heel) corners before it tips onto them (its centre of pressure kept `roll_margin`
-    inside): each ankle is kept within that, and what one cannot carry goes to the other
-    within its own; what neither can carry is shared equally, so the total, and the
-    body's push, is unchanged. With `split_pitch` off (the default) both take `pitch`
-    whatever their loads: the lighter foot then tips onto its heel corners first."""
-    ask = jnp.full(2, pitch)
-    if not gains.split_pitch:
-        return ask
-    load = model.foot_loads(data)
-    hi = load * max(model.corner_ahead - gains.roll_margin, 0.0)
-    lo = -load * max(model.corner_behind - gains.roll_margin, 0.0)
-    first = jnp.clip(ask, lo, hi)
-    # a foot clipped has no room left the way the rest goes, so giving it to both
-    # gives it to the foot with room
-    tau = first + jnp.clip(2.0 * pitch - first.sum(), lo - first, hi - first)
-    return tau + (2.0 * pitch - tau.sum()) / 2.0
-
-
 def lower_body(model: Hoap2Model, data, gains: BalanceGains, hip: jax.Array,
                lean_offset: jax.Array | None = None,
                carried_moment: jax.Array | None = None,
@@ -183,9 +159,8 @@ def lower_body(model: Hoap2Model, data, gains: BalanceGains, hip: jax.Array,
         tau = tau.at[pitch].add(gains.rns_damping * rns * (-trunk_rate[0] - qd[pitch]))
         tau = tau.at[roll].add(gains.rns_damping * rns * (trunk_rate[1] - qd[roll]))
     ankle_roll, hip_roll = roll_split(model, data, gains, -push_back[1])
-    ankle_pitch = pitch_split(model, data, gains, push_back[0])
     for i, side in enumerate(("left", "right")):
-        tau = tau.at[ix[f"{side}_ankle_pitch"]].set(ankle_pitch[i])
+        tau = tau.at[ix[f"{side}_ankle_pitch"]].set(push_back[0])
         tau = tau.at[ix[f"{side}_ankle_roll"]].set(ankle_roll[i])
         tau = tau.at[ix[f"{side}_hip_roll"]].add(hip_roll[i])
     return tau, w

@@ -56,7 +56,6 @@ class Hoap2StudySettings:
     zmp_margin: float = 0.01    # m the ZMP is kept inside the heel and the toe
     demo_speed: float = 0.0     # m/s peak of the demonstrations (0: as scripted, slower)
     split_roll: bool = True     # False: the ankle rolls take the whole lateral moment (as built before)
-    split_pitch: bool = False   # True: each ankle's pitch within what its foot carries (a reading)
     teach_hip: int = 2          # hip strategy touched and taught: 2 RNS (the paper's), 1 the rule
 
     def extra_problems(self) -> list[str]:

@@ -87,10 +87,6 @@ OTHER_READINGS = (
             "as built before: each ankle's roll takes half the lateral moment whatever its "
             "foot's load, so the feet roll onto their edges (teaching, reproduction and "
             "touches alike)"),
-    Reading("ankle pitch within each foot's reach", {"split_pitch": True}, "the paper "
-            "leaves the two feet's shares open: each ankle's pitch torque kept within its "
-            "load times its heel (toe) reach less 1 cm, the rest to the other ankle, instead "
-            "of the same torque on both (teaching, reproduction, touches and pulls alike)"),
     Reading("taught under the joint-space hip rule", {"teach_hip": 1}, "the demonstration "
             "phase's balance as built before: ankle + hip by the joint-space rule instead "
             "of Reaction Null Space, while touched and taught"),
@@ -133,7 +129,7 @@ def study_readings(s: Hoap2StudySettings) -> tuple[Reading, ...]:
 
 def balance(s: Hoap2StudySettings) -> BalanceGains:
     """The lower body's balance gains a study setting asks for."""
-    return BalanceGains(split_roll=s.split_roll, split_pitch=s.split_pitch)
+    return BalanceGains(split_roll=s.split_roll)
 
 
 def force_control(s: Hoap2StudySettings) -> ForceControl:
