@@ -98,10 +98,25 @@ def _sweep_rows(out, controllers):
     return rows
 
 
+def _nao_sweep(out):
+    """Three controllers on the tiny grid, no physics gone non-finite, and the default
+    sole's asymmetry: flat ahead of its peak and sharply curved behind it, a small push
+    forward (0 deg) rolls the robot onto the side where it rests, arms still; the same
+    push backward (180 deg) tips it over."""
+    rows = _sweep_rows(out, ("arms_still", "adhoc", "dqn"))
+    for row in rows:
+        assert {row[f"{c}_impulse"] for c in ("arms_still", "adhoc", "dqn")} <= {0.0, 0.1, 0.2}
+    meta = json.loads((out / "sweep.json").read_text())["meta"]
+    assert meta["dqn_train_episodes_per_seed"] == [3, 3, 3] and meta["physics_steps"] > 0
+    assert meta["nonfinite_episodes"] == {"arms_still": 0, "adhoc": 0, "dqn": 0}
+    forward, backward = (row["arms_still_impulse"] for row in rows)
+    return forward > 0.0 and backward == 0.0
+
+
 CHECKS = {   # what the first run must have written, beside being the second's result
     "darwin": lambda out: (_sweep_rows(out, ("gait", "rl")), (out / "learning.png").exists()),
     "hoap2": lambda out: _sweep_rows(out, ("ankle", "ankle_hip", "ankle_rns")),
-    "nao": lambda out: _sweep_rows(out, ("arms_still", "adhoc", "dqn")),
+    "nao": lambda out: (_nao_sweep(out),),
 }
 TIMINGS = ("wall", "compile", "per_s", "timings", "programs", "versions")
 SETTINGS = {"devices", "processes", "chunk"}

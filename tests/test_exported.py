@@ -127,8 +127,9 @@ def test_a_model_changed_at_run_time_keys_the_jobs_programs_apart(tmp_path):
 
 @pytest.mark.slow
 def test_sweep_twice_through_the_store_and_without_it(tmp_path, python):
-    """The same small `ars` sweep three times: tracing and exporting, loading, and with
-    the store off; one table, and the second run loaded both programs."""
+    """The same small `ars` sweep twice: tracing and exporting, then loading; one table,
+    and the second run loaded both programs. (A loaded program's bits are the traced
+    program's: the tests above; the switch that turns the store off: above too.)"""
     import json
     import subprocess
 
@@ -136,13 +137,12 @@ def test_sweep_twice_through_the_store_and_without_it(tmp_path, python):
              "--envs", "16", "--seeds", "1", "--episodes", "1", "--quiet"]
     env = dict(os.environ, JAX_COMPILATION_CACHE_DIR=str(tmp_path / "xla"))
     tables, phases = [], []
-    for name, switch in (("first", "1"), ("second", "1"), ("off", "0")):
+    for name, switch in (("first", "1"), ("second", "1")):
         out = tmp_path / name
         subprocess.run([python, "-m", "mjxbal.sweep", *flags, "--out", str(out)], check=True,
                        env=env | {exported.ENV_SWITCH: switch}, capture_output=True)
         tables.append((out / "sweep.csv").read_text())
         phases.append(json.loads((out / "sweep.json").read_text())["meta"]["compile_s_by_program"])
-    assert tables[0] == tables[1] == tables[2]
+    assert tables[0] == tables[1]
     assert all(not p["exported_before"] for p in phases[0].values())
     assert all(p["exported_before"] for p in phases[1].values())
-    assert all("exported_before" not in p for p in phases[2].values())

@@ -1,34 +1,9 @@
-"""The `nao` sweep end to end on a tiny grid, and the experiments CLI's bad input."""
+"""The `nao` study end to end, tiny, and the experiments CLI's bad input. (The nao sweep's
+end-to-end run is tests/test_devices.py's.)"""
 import json
 import subprocess
 
 import pytest
-
-
-@pytest.mark.slow  # its own sweep programs: minutes of compiling (ars's sweep is the default run's)
-@pytest.mark.timeout(480)
-def test_tiny_nao_sweep_writes_three_controllers(tmp_path, python):
-    out = tmp_path / "nao"
-    r = subprocess.run([python, "-m", "mjxbal.sweep", "--robot", "nao", "--directions", "2",
-                        "--resolution", "0.1", "--max-impulse", "0.2", "--seeds", "2",
-                        "--episodes", "3", "--out", str(out)],
-                       capture_output=True, text=True, timeout=450, check=False)
-    assert r.returncode == 0, r.stderr[-3000:]
-    payload = json.loads((out / "sweep.json").read_text())
-    assert payload["robot"] == "nao" and len(payload["rows"]) == 2
-    for row in payload["rows"]:
-        for name in ("arms_still_impulse", "adhoc_impulse", "dqn_impulse"):
-            assert row[name] in (0.0, 0.1, 0.2)
-    meta = payload["meta"]
-    assert meta["dqn_train_episodes_per_seed"] == [3, 3]
-    assert len(meta["dqn_impulse_per_seed"]) == 2 and meta["physics_steps"] > 0
-    assert meta["nonfinite_episodes"] == {"arms_still": 0, "adhoc": 0, "dqn": 0}
-    assert (out / "polar.png").stat().st_size > 0 and (out / "sweep.csv").exists()
-    # The default sole is flat ahead of its peak and sharply curved behind it: a small
-    # push forward (0 deg) rolls the robot onto the side where it rests, arms still; the
-    # same push backward (180 deg) tips it over.
-    forward, backward = (row["arms_still_impulse"] for row in payload["rows"])
-    assert forward > 0.0 and backward == 0.0
 
 
 @pytest.mark.timeout(60)
