@@ -65,8 +65,8 @@ def test_one_and_two_devices_give_the_same_numbers():
 # Every robot's tiny run, learning included, at two chunk sizes and (but darwin) on one
 # device against two (forced host) devices; nao's also as two processes of one device each
 # (`jax.distributed` over gloo on localhost). The first run is also the robot's sweep end
-# to end (`CHECKS`: its table and files), which no other test runs. XLA compiles without fused multiply-adds
-# (`devices.exact_arithmetic`), so on one device every row is the same bits at any chunk
+# to end (`CHECKS`: its table and files), which no other test runs. XLA compiles without
+# fused multiply-adds (`devices.exact_arithmetic`), so on one device every row is the same bits at any chunk
 # size, and the tables, the training counts and the learned outcomes must be equal, not
 # close. Darwin runs on one device both times: a program split over two devices rounds
 # differently, and one of its hip learners in six parts from the other after ~150
@@ -98,6 +98,15 @@ def _sweep_rows(out, controllers):
     return rows
 
 
+def _darwin_sweep(out):
+    _sweep_rows(out, ("gait", "rl"))
+    assert (out / "learning.png").stat().st_size > 0
+
+
+def _hoap2_sweep(out):
+    _sweep_rows(out, ("ankle", "ankle_hip", "ankle_rns"))
+
+
 def _nao_sweep(out):
     """Three controllers on the tiny grid, no physics gone non-finite, and the default
     sole's asymmetry: flat ahead of its peak and sharply curved behind it, a small push
@@ -110,14 +119,10 @@ def _nao_sweep(out):
     assert meta["dqn_train_episodes_per_seed"] == [3, 3, 3] and meta["physics_steps"] > 0
     assert meta["nonfinite_episodes"] == {"arms_still": 0, "adhoc": 0, "dqn": 0}
     forward, backward = (row["arms_still_impulse"] for row in rows)
-    return forward > 0.0 and backward == 0.0
+    assert forward > 0.0 and backward == 0.0
 
 
-CHECKS = {   # what the first run must have written, beside being the second's result
-    "darwin": lambda out: (_sweep_rows(out, ("gait", "rl")), (out / "learning.png").exists()),
-    "hoap2": lambda out: _sweep_rows(out, ("ankle", "ankle_hip", "ankle_rns")),
-    "nao": lambda out: (_nao_sweep(out),),
-}
+CHECKS = {"darwin": _darwin_sweep, "hoap2": _hoap2_sweep, "nao": _nao_sweep}   # on run 0
 TIMINGS = ("wall", "compile", "per_s", "timings", "programs", "versions")
 SETTINGS = {"devices", "processes", "chunk"}
 
@@ -156,7 +161,7 @@ def test_a_tiny_run_gives_one_result_across_chunk_sizes_and_devices(robot, tmp_p
         assert r.returncode == 0, r.stderr[-3000:]
         found.append(_result(out))
     if robot in CHECKS:
-        assert all(CHECKS[robot](tmp_path / "run0"))
+        CHECKS[robot](tmp_path / "run0")
     assert found[0] == found[1]
     if robot == "nao":
         two = _two_processes([*args, chunk_flag, chunks[1]], tmp_path / "two")
@@ -165,11 +170,9 @@ def test_a_tiny_run_gives_one_result_across_chunk_sizes_and_devices(robot, tmp_p
 
 def _two_processes(args, out):
     """`args` run as two processes of one device each; returns the folder written."""
-    import socket
+    from test_cluster import free_port
 
-    with socket.socket() as sock:
-        sock.bind(("localhost", 0))
-        port = sock.getsockname()[1]
+    port = free_port()
     procs = [subprocess.Popen([sys.executable, "-m", *args, "--out", str(out), "--coordinator",
                                f"localhost:{port}", "--num-processes", "2", "--process-id",
                                str(i)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
