@@ -126,7 +126,7 @@ def test_a_model_changed_at_run_time_keys_the_jobs_programs_apart(tmp_path):
 
 
 @pytest.mark.slow
-def test_sweep_twice_through_the_store_and_without_it(tmp_path, python):
+def test_a_sweep_run_twice_loads_its_programs_for_the_same_table(tmp_path, python):
     """The same small `ars` sweep twice: tracing and exporting, then loading; one table,
     and the second run loaded both programs. (A loaded program's bits are the traced
     program's: the tests above; the switch that turns the store off: above too.)"""
@@ -136,11 +136,12 @@ def test_sweep_twice_through_the_store_and_without_it(tmp_path, python):
     flags = ["--robot", "ars", "--directions", "4", "--max-impulse", "12", "--resolution", "4",
              "--envs", "16", "--seeds", "1", "--episodes", "1", "--quiet"]
     env = dict(os.environ, JAX_COMPILATION_CACHE_DIR=str(tmp_path / "xla"))
+    env[exported.ENV_SWITCH] = "1"
     tables, phases = [], []
-    for name, switch in (("first", "1"), ("second", "1")):
+    for name in ("first", "second"):
         out = tmp_path / name
         subprocess.run([python, "-m", "mjxbal.sweep", *flags, "--out", str(out)], check=True,
-                       env=env | {exported.ENV_SWITCH: switch}, capture_output=True)
+                       env=env, capture_output=True)
         tables.append((out / "sweep.csv").read_text())
         phases.append(json.loads((out / "sweep.json").read_text())["meta"]["compile_s_by_program"])
     assert tables[0] == tables[1]
