@@ -65,6 +65,19 @@ def test_interrupted_toy_job_resumes_to_the_same_result(tmp_path, kill_after):
     assert got["y"].shape == (11,)
 
 
+def test_each_program_keeps_its_compile_phases_and_its_running_seconds():
+    """`Runner.programs` (the sweeps' `compile_s_by_program`): per program its trace,
+    lower and compile seconds, and the seconds and calls of the pieces it ran, which
+    add up to the job's running time."""
+    runner = Runner(None)
+    toy_job(runner)
+    seg, blk = runner.programs["segment"], runner.programs["block"]
+    assert seg["calls"] == 4 and blk["calls"] == 3     # stopped after 4 segments; 11 rows in 3
+    for phases in (seg, blk):
+        assert {"trace_s", "lower_s", "compile_s", "run_s"} <= set(phases)
+    assert seg["run_s"] + blk["run_s"] == pytest.approx(runner.run_s, abs=0.02)
+
+
 def test_other_settings_or_versions_are_refused(tmp_path):
     with pytest.raises(Killed):
         run_toy(tmp_path, resume=False, kill_after="segment 1/5")

@@ -52,7 +52,7 @@ class Runner:
         self.store = store   # programs exported by an earlier run of the job, if any
         self.compile_s = 0.0
         self.run_s = 0.0
-        self.programs: dict[str, dict[str, float]] = {}   # what -> seconds by phase
+        self.programs: dict[str, dict[str, Any]] = {}   # what -> seconds by phase, run included
         self.prefix = ""   # put before every piece's name (`scope`)
 
     @contextlib.contextmanager
@@ -79,7 +79,7 @@ class Runner:
             compiled, phases = _trace_and_compile(fn, args)
         barrier(what)   # every process compiled: none waits in a collective for another
         self.compile_s += time.perf_counter() - t0
-        self.programs[what] = phases
+        self.programs.setdefault(what, {}).update(phases)
         return compiled
 
     def _done(self, name: str) -> dict[str, Any]:
@@ -94,11 +94,16 @@ class Runner:
     def _restore(self, item: str, like: Any) -> Any:
         return self.ckpt.restore(self.prefix + item, like)
 
-    def _timed(self, fn: Callable[..., Any], *args: Any) -> tuple[Any, float]:
+    def _timed(self, what: str, fn: Callable[..., Any], *args: Any) -> tuple[Any, float]:
+        """`fn(*args)` to completion, its seconds added to the job's running time and to
+        program `what`'s (`programs[what]["run_s"]`, beside its compile phases)."""
         t0 = time.perf_counter()
         out = jax.block_until_ready(fn(*args))
         seconds = time.perf_counter() - t0
         self.run_s += seconds
+        phases = self.programs.setdefault(self.prefix + what, {})
+        phases["run_s"] = round(phases.get("run_s", 0.0) + seconds, 2)
+        phases["calls"] = phases.get("calls", 0) + 1
         return out, seconds
 
     def once(self, name: str, what: str, fn: Callable[[], Any], like: Any) -> Any:
@@ -136,7 +141,7 @@ class Runner:
         whole = carry
         try:
             for i in range(done["pieces"], count):
-                carry, seconds = self._timed(compiled, carry, jnp.int32(i))
+                carry, seconds = self._timed(what, compiled, carry, jnp.int32(i))
                 whole = to_host(carry)   # itself, unless other processes hold parts of it
                 stop = i + 1 == count or (finished is not None and finished(whole))
                 self._save(name, name, whole, i + 1, stop)
@@ -168,7 +173,7 @@ class Runner:
             shown = progress(self.log, what, len(spans), steps_each * size, first)
             try:
                 for b in range(first, len(spans)):
-                    out, seconds = self._timed(compiled, shared, *take(*spans[b]))
+                    out, seconds = self._timed(what, compiled, shared, *take(*spans[b]))
                     out = to_host(out)
                     self._save(name, f"{name}_{b}", out, b + 1, b + 1 == len(spans))
                     outputs.append(out)
