@@ -53,6 +53,7 @@ class Runner:
         self.compile_s = 0.0
         self.run_s = 0.0
         self.programs: dict[str, dict[str, Any]] = {}   # what -> seconds by phase, run included
+        self._running: dict[str, float] = {}   # what -> its pieces' seconds, summed
         self.prefix = ""   # put before every piece's name (`scope`)
 
     @contextlib.contextmanager
@@ -101,8 +102,10 @@ class Runner:
         out = jax.block_until_ready(fn(*args))
         seconds = time.perf_counter() - t0
         self.run_s += seconds
-        phases = self.programs.setdefault(self.prefix + what, {})
-        phases["run_s"] = round(phases.get("run_s", 0.0) + seconds, 2)
+        key = self.prefix + what
+        self._running[key] = self._running.get(key, 0.0) + seconds   # unrounded: many calls
+        phases = self.programs.setdefault(key, {})
+        phases["run_s"] = round(self._running[key], 2)
         phases["calls"] = phases.get("calls", 0) + 1
         return out, seconds
 
