@@ -96,7 +96,12 @@ def tied(tree: Any, probe: Any) -> Any:
 
     total = sum(number(x) for x in jax.tree.leaves(probe))
     never = jnp.isnan(total) & ~jnp.isnan(total)
-    return jax.tree.map(lambda x: jnp.where(never, x, x), tree)
+
+    def tie(x: Any) -> Any:
+        if jnp.size(x) == 0:   # `jnp.where` hands an empty array back untouched, unbatched
+            return jax.lax.select(jnp.broadcast_to(never, jnp.shape(x)), x, x)
+        return jnp.where(never, x, x)
+    return jax.tree.map(tie, tree)
 
 
 def device_mesh(n_dev: int) -> Any:

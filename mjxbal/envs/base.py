@@ -24,6 +24,7 @@ with contextlib.redirect_stdout(io.StringIO()):
     from mujoco import mjx
 
 from mjxbal import exported, physics  # noqa: E402  (after the quiet mjx import)
+from mjxbal.batching import tied  # noqa: E402
 
 
 def asset_path(name: str) -> str:
@@ -95,8 +96,9 @@ def substeps_watching(model: mjx.Model, data: mjx.Data, n: int,
         d = physics.step(m, d)
         return (d, seen | (False if watch is None else watch(d))), None
 
-    (data, seen), _ = jax.lax.scan(body, (data, jnp.zeros((), bool)),
-                                   jnp.arange(n, dtype=jnp.int32))
+    # Tied: batched from the start under vmap, so the scan is batched in one pass.
+    carry = tied((data, jnp.zeros((), bool)), (data, first_physics_step))
+    (data, seen), _ = jax.lax.scan(body, carry, jnp.arange(n, dtype=jnp.int32))
     return data, seen
 
 
@@ -113,8 +115,8 @@ def substeps_mean(model: mjx.Model, data: mjx.Data, n: int,
         d = physics.step(model, before_step(d, first_physics_step + k))
         return (d, total + measure(d)), None
 
-    zero = jnp.zeros_like(measure(data))
-    (data, total), _ = jax.lax.scan(body, (data, zero), jnp.arange(n, dtype=jnp.int32))
+    carry = tied((data, jnp.zeros_like(measure(data))), (data, first_physics_step))
+    (data, total), _ = jax.lax.scan(body, carry, jnp.arange(n, dtype=jnp.int32))
     return data, total / n
 
 

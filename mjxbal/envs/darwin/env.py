@@ -24,6 +24,7 @@ import numpy as np
 from flax import struct
 
 from mjxbal import physics
+from mjxbal.batching import tied
 from mjxbal.envs import base
 from mjxbal.envs.contract import Discrete, Env, Start, State, Transition, is_finite
 from mjxbal.envs.darwin.gait import GaitParams, leg_targets
@@ -139,7 +140,8 @@ class DarwinEnv(Env[DarwinTask]):
             acc = acc + jnp.where(read, self.robot.accelerometer(d), 0.0)
             return (d, acc), self.robot.ankle_pitch(d)
 
-        (data, acc), ankles = jax.lax.scan(body, (data, jnp.zeros(3)),
+        carry = tied((data, jnp.zeros(3)), (data, task, offset, first))   # one batching pass
+        (data, acc), ankles = jax.lax.scan(body, carry,
                                            jnp.arange(self.n_substeps, dtype=jnp.int32))
         return data, acc, ankles[self.per_reading - 1::self.per_reading]
 
