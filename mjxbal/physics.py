@@ -15,6 +15,10 @@ in the SIMD lanes instead of LAPACK's batched triangular solves (`mjxbal.linalg`
 for `ars` (20 dofs), even for `darwin` (26) and slower for `hoap2` (33) in the bench's
 A/B (docs/speed.md), and a few seconds more to compile.
 
+`step` is a `jax.jit` with `inline=True`: traced once per model and data shapes in a
+process, its equations reused by every program that steps the same model (a sweep's
+training segment and its push block), and inlined, so each program is what it was.
+
 Unrolling grows the compiled program with the iteration count, so models asking for
 more than `MAX_UNROLL` iterations keep MJX's while loop.
 
@@ -110,10 +114,13 @@ def cholesky_solves(m: mjx.Model) -> contextlib.AbstractContextManager:
     return contextlib.nullcontext()
 
 
-def step(m: mjx.Model, d: mjx.Data) -> mjx.Data:
+def _step(m: mjx.Model, d: mjx.Data) -> mjx.Data:
     """`mjx.step` (Euler or implicitfast) with the unrolled solver."""
     with cholesky_solves(m):
         return _integrate(m, forward(m, d))
+
+
+step = jax.jit(_step, inline=True)
 
 
 def _integrate(m: mjx.Model, d: mjx.Data) -> mjx.Data:
