@@ -63,8 +63,10 @@ def test_one_and_two_devices_give_the_same_numbers():
 
 
 # Every robot's tiny run, learning included, at two chunk sizes and (but darwin) on one
-# device against two (forced host) devices; nao's also as two processes of one device each
-# (`jax.distributed` over gloo on localhost). The first run is also the robot's sweep end
+# device against two (forced host) devices; nao's second run is two processes of one device
+# each (`jax.distributed` over gloo on localhost), which shards its DQN runs over the two
+# devices as one process with two would (ars, hoap2 and arm check that one; a third nao
+# sweep would compile everything once more). The first run is also the robot's sweep end
 # to end (`CHECKS`: its table and files), which no other test runs. XLA compiles without
 # fused multiply-adds (`devices.exact_arithmetic`), so on one device every row is the same bits at any chunk
 # size, and the tables, the training counts and the learned outcomes must be equal, not
@@ -78,7 +80,7 @@ RUNS = {
              "--seed", "5", "--pushes", "staircase"], "--chunk", ("8", "3"), ("1", "2")),
     "nao": (["mjxbal.sweep", "--robot", "nao", "--directions", "2", "--resolution", "0.1",
              "--max-impulse", "0.2", "--seeds", "3", "--episodes", "3"], "--chunk", ("8", "2"),
-            ("1", "2")),
+            ("1", "processes")),
     "darwin": (["mjxbal.sweep", "--robot", "darwin", "--seeds", "3", "--trials", "2",
                 "--directions", "2", "--resolution", "0.5", "--max-impulse", "1.0"],
                "--chunk", ("8", "2"), ("1", "1")),
@@ -155,17 +157,17 @@ def test_a_tiny_run_gives_one_result_across_chunk_sizes_and_devices(robot, tmp_p
     for i, (devices, chunk) in enumerate(zip(device_counts, chunks, strict=True)):
         out = tmp_path / f"run{i}"
         extra = [chunk_flag, chunk] if chunk_flag else []
-        r = subprocess.run([sys.executable, "-m", *args, *extra, "--devices", devices,
-                            "--out", str(out)], capture_output=True, text=True, timeout=1400,
-                           env=env)
-        assert r.returncode == 0, r.stderr[-3000:]
+        if devices == "processes":
+            _two_processes([*args, *extra], out)
+        else:
+            r = subprocess.run([sys.executable, "-m", *args, *extra, "--devices", devices,
+                                "--out", str(out)], capture_output=True, text=True,
+                               timeout=1400, env=env)
+            assert r.returncode == 0, r.stderr[-3000:]
         found.append(_result(out))
     if robot in CHECKS:
         CHECKS[robot](tmp_path / "run0")
     assert found[0] == found[1]
-    if robot == "nao":
-        two = _two_processes([*args, chunk_flag, chunks[1]], tmp_path / "two")
-        assert _sweep_rows(two, ("dqn",)) == _sweep_rows(tmp_path / "run0", ("dqn",))
 
 
 def _two_processes(args, out):
