@@ -69,8 +69,8 @@ def test_jit_and_vmap_give_the_declared_shapes_and_native_mujocos_physics(name):
     """Three worlds, vmapped and jitted, take a few control steps of the env's own
     controllers: the state has the declared shapes; then from each visited state one
     more physics step with the same controls and applied forces, MJX against
-    `mujoco.mj_step`. (One program for both: tracing an env's vmapped step is most of
-    the cost.)"""
+    `mujoco.mj_step`. (Two programs: the visit, and the one physics step from each of
+    its states.)"""
     from mjxbal import physics
 
     env = _env(name)
