@@ -1,5 +1,5 @@
 """Several processes, one sweep (`jax.distributed` over gloo on localhost): two processes
-of one device each give the table of one process (test_sweep_cli.py: = two devices); a
+of one device each give the table of one process (tests/test_devices.py: = two devices); a
 killed peer ends the run with one line instead of a hang; bad cluster flags are one
 line, exit code 2. (nao's DQN sweep as two processes: tests/test_devices.py.)"""
 import json
@@ -49,8 +49,8 @@ def two_processes(tmp_path_factory):
 @pytest.mark.timeout(600)
 def test_two_processes_give_the_one_process_table(two_processes, tmp_path):
     """Two processes of one device each give the table of one process on one device,
-    which test_sweep_cli.py finds equal to one process on two devices (one device here:
-    the program the sweep tests compiled already, so the suite pays for it once)."""
+    which tests/test_devices.py finds equal to one process on two devices (one device
+    here: the program the sweep tests compiled already, so the suite pays for it once)."""
     out, procs, results = two_processes
     assert [p.returncode for p in procs] == [0, 0], [r[1][-2000:] for r in results]
     worker, writer = results

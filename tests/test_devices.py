@@ -3,9 +3,9 @@ runs give the same counts and outcomes on one and on two (forced host) devices, 
 same values to float32 round-off (XLA compiles a device's share as its own program, and
 its fusion choices may round differently: ~1e-7 in joint angles was seen). Batch sizes
 that do not divide evenly are included. Runs in a subprocess, where the device count can
-be set. The Q-learning loop (its shared table updated from a replicated copy of the
-transitions) and greedy evaluation on two devices are checked end to end by
-tests/test_sweep_cli.py::test_two_devices_give_the_one_device_table."""
+be set. Every robot's tiny run, learning included, is checked the same way end to end below
+(for ars: the Q-learning loop, its shared table updated from a replicated copy of the
+transitions, and greedy evaluation on two devices)."""
 import json
 import os
 import subprocess
