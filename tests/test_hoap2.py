@@ -181,6 +181,29 @@ def test_board_pose_from_three_touches_is_exact():
     assert flipped[3] == pytest.approx(est[3], abs=1e-5)   # the normal faces the robot
 
 
+def test_zmp_counts_inside_only_within_the_soles_contact_corners():
+    """The study's ZMP share is judged against the support polygon, the hull of the soles'
+    contact corners (only they meet the floor), as the standing robot's kinematics place
+    them; a ZMP 1 mm beyond the outermost corner, the toe or the heel is outside (the
+    sole's box, 5 mm wider to each side, would take the first in)."""
+    from mjxbal.envs.hoap2.model import FSR_SITES, stance_qpos, support_hull
+    from mjxbal.robots.hoap2.report import inside_support
+    m = mujoco.MjModel.from_xml_path(asset_path("hoap2.xml"))
+    d = mujoco.MjData(m)
+    d.qpos[:] = stance_qpos(m)
+    mujoco.mj_kinematics(m, d)
+    mid = d.xpos[[m.body("left_foot").id, m.body("right_foot").id]].mean(0)
+    corners = d.site_xpos[[m.site(s).id for s in FSR_SITES]][:, :2] - mid[:2]
+    heel, toe, side = support_hull(m)
+    np.testing.assert_allclose([corners[:, 0].min(), corners[:, 0].max(),
+                                np.abs(corners[:, 1]).max()], [heel, toe, side], atol=5e-4)
+    mm = 1e-3
+    inside = np.array([[heel + mm, 0.0], [toe - mm, 0.0], [0.0, side - mm], [0.0, -side + mm]])
+    outside = np.array([[heel - mm, 0.0], [toe + mm, 0.0], [0.0, side + mm], [0.0, -side - mm]])
+    assert inside_support(inside).all()
+    assert not inside_support(outside).any()
+
+
 def test_the_faithful_study_is_taught_under_rns_and_the_rule_is_a_group_of_its_own():
     """The paper's demonstration phase balances by Reaction Null Space (the env's action
     2); the reading taught under the joint-space rule must teach again, so it cannot

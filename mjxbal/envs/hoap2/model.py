@@ -30,6 +30,16 @@ SOLE_AHEAD = 0.01             # the sole's centre ahead of the ankle, m
 HIP_HALF_WIDTH = 0.039        # the hips (and feet) to each side of the pelvis centre, m
 
 
+def support_hull(m: mujoco.MjModel) -> tuple[float, float, float]:
+    """The support polygon of the two soles standing side by side, relative to the ankles'
+    midpoint: the contact corners' (FSR spheres') hindmost and foremost x and outermost
+    |y| (m). Only the corners touch the floor, so this, not the sole's box, bounds the
+    ZMP."""
+    at = m.site_pos[[m.site(s).id for s in FSR_SITES]]
+    side = HIP_HALF_WIDTH + float(np.abs(at[:, 1]).max())
+    return float(at[:, 0].min()), float(at[:, 0].max()), side
+
+
 def stance_qpos(m: mujoco.MjModel) -> np.ndarray:
     """qpos of the robot standing on both soles in the stance (soles 0.5 mm into the
     floor, where the contact carries the weight)."""

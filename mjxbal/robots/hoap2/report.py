@@ -7,14 +7,17 @@ of the reproduction controller (`study.READINGS`) on the taught and the moved, t
 boards. Each file written atomically."""
 from __future__ import annotations
 
+import functools
 import os
 from typing import Any
 
+import mujoco
 import numpy as np
 
+from mjxbal.envs.base import asset_path
 from mjxbal.envs.hoap2.arm import board_frame
 from mjxbal.envs.hoap2.env import OBS_NAMES
-from mjxbal.envs.hoap2.model import FOOT_HALF, HIP_HALF_WIDTH, SOLE_AHEAD
+from mjxbal.envs.hoap2.model import FOOT_HALF, HIP_HALF_WIDTH, SOLE_AHEAD, support_hull
 from mjxbal.files import pyplot, save_figure, write_csv, write_json
 from mjxbal.robots.hoap2.demos import FADE_S, TITLES
 from mjxbal.runner import readings
@@ -48,10 +51,16 @@ def reproduced(r: dict[str, Any], i: int) -> dict[str, np.ndarray]:
             "carried": obs[:, COL["force_carried"]], "held_s": held}
 
 
+@functools.cache
+def _hull() -> tuple[float, float, float]:
+    return support_hull(mujoco.MjModel.from_xml_path(asset_path("hoap2.xml")))
+
+
 def inside_support(zmp: np.ndarray) -> np.ndarray:
-    """Whether each ZMP (relative to the ankles' midpoint) lies in the two soles' hull."""
-    x_ok = (zmp[:, 0] >= SOLE_AHEAD - FOOT_HALF[0]) & (zmp[:, 0] <= SOLE_AHEAD + FOOT_HALF[0])
-    return x_ok & (np.abs(zmp[:, 1]) <= HIP_HALF_WIDTH + FOOT_HALF[1])
+    """Whether each ZMP (relative to the ankles' midpoint) lies in the support polygon:
+    the hull of the two soles' contact corners as they stood at the start."""
+    heel, toe, side = _hull()
+    return (zmp[:, 0] >= heel) & (zmp[:, 0] <= toe) & (np.abs(zmp[:, 1]) <= side)
 
 
 def demo_rows(r: dict[str, Any]) -> list[dict[str, Any]]:
@@ -197,12 +206,16 @@ def force_figure(r: dict[str, Any], out_dir: str, i: int = 0) -> None:
 
 
 def zmp_figure(r: dict[str, Any], out_dir: str) -> None:
-    """Fig. 6b: the ZMP's path during each reproduction, in the two soles' outline."""
+    """Fig. 6b: the ZMP's path during each reproduction, in the two soles' outline and
+    the support polygon (their contact corners' hull, dashed)."""
     fig, ax = pyplot().subplots(figsize=(4.5, 5))
     for side in (1, -1):
         y0 = side * HIP_HALF_WIDTH - FOOT_HALF[1]
         ax.add_patch(pyplot().Rectangle((y0, SOLE_AHEAD - FOOT_HALF[0]), 2 * FOOT_HALF[1],
                                         2 * FOOT_HALF[0], fill=False, color="k"))
+    heel, toe, outer = _hull()
+    ax.add_patch(pyplot().Rectangle((-outer, heel), 2 * outer, toe - heel, fill=False,
+                                    color="k", ls="--", lw=0.8))
     for i, name in enumerate(r["teaching"]["names"]):
         z = reproduced(r, i)["zmp"]
         ax.plot(-z[:, 1], z[:, 0], ":", lw=1, label=TITLES[name])
