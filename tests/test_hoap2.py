@@ -411,7 +411,9 @@ def test_teacher_drags_the_sponge_with_its_face_flat_on_the_board():
     earlier model flipped onto its side (the attachment unlimited, its contacts 1 cm
     either side of the middle), the sponge touches the board with its face (its middle
     5 mm off the board, the contact spheres' radius) whenever it touches after the
-    one-second fade-in."""
+    one-second fade-in; and the robot stands on its own feet, which carry nine tenths of
+    its weight or more throughout (the fall test alone would pass a robot held up by
+    the teacher's pull on its hand)."""
     from mjxbal.robots.hoap2 import demos
     from mjxbal.robots.hoap2.settings import Hoap2StudySettings
     taught_under = Hoap2StudySettings().teach_hip      # the study's balance while taught
@@ -421,3 +423,4 @@ def test_teacher_drags_the_sponge_with_its_face_flat_on_the_board():
     touching = after_fade & (tr.obs[:, col["force_true"]] > 1.0)
     assert touching[after_fade].mean() > 0.9
     assert tr.obs[touching, col["n"]].max() < 0.007
+    assert tr.metrics["peak_weight_off_feet"] < 0.1

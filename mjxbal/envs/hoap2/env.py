@@ -233,10 +233,15 @@ class Hoap2Env(Env[Hoap2Task]):
         w = hip_weight(r, data, self.config.balance, jnp.minimum(hip, 1.0))
         tilt = jnp.abs(base.tilt_angles(data.xmat[r.pelvis])).max()
         fell = (r.failure_gap(data) <= 0.0) | (tilt > self.config.max_tilt)
-        peak = jnp.maximum(state.metrics["peak_hip_weight"], jnp.where(is_finite(data), w, 0.0))
         return Transition(data=data, obs=self.observe(data, task, w, t, forces),
                           reward=1.0 - fell,
-                          failure=fell, metrics={"peak_hip_weight": peak}, info=info)
+                          failure=fell, metrics=self.metrics(state, data, w), info=info)
+
+    def metrics(self, state: State, data, w: jax.Array) -> dict[str, jax.Array]:
+        """The episode's running metrics after this step: the hip strategy's peak
+        weight."""
+        seen = jnp.where(is_finite(data), w, 0.0)
+        return {"peak_hip_weight": jnp.maximum(state.metrics["peak_hip_weight"], seen)}
 
 
 class Hoap2Stand(Hoap2Env):
@@ -254,6 +259,17 @@ class Hoap2Teach(Hoap2Env):
     """The demonstration: the teacher's force on the compliant arm along the path."""
 
     name = "hoap2_teach"
+    metric_names = ("peak_hip_weight", "peak_weight_off_feet")
+
+    def metrics(self, state: State, data, w: jax.Array) -> dict[str, jax.Array]:
+        """Beside the hip's peak weight, the largest share of the robot's weight its feet
+        did not carry: the teacher's force on the hand (or the board's) holding it up,
+        which the fall test (a body at the floor, the pelvis tilted) would not see."""
+        r = self.robot
+        off = 1.0 - r.sole_forces(data).sum() / (r.mass * GRAVITY)
+        peak = jnp.maximum(state.metrics["peak_weight_off_feet"],
+                           jnp.where(is_finite(data), off, 0.0))
+        return super().metrics(state, data, w) | {"peak_weight_off_feet": peak}
 
     def arm_torques(self, data, task: Hoap2Task, t: jax.Array,
                     info: dict[str, jax.Array]) -> jax.Array:

@@ -107,7 +107,10 @@ def demo_rows(r: dict[str, Any]) -> list[dict[str, Any]]:
             "teaching_fell": bool(te["failed"][i] > 0),
             "teaching_fell_at_s": (round(float(te["fell_at"][i]), 2)
                                    if te["failed"][i] > 0 else None),
-            "teaching_peak_hip_weight": round(float(te["peak_hip_weight"][i]), 2)})
+            "teaching_peak_hip_weight": round(float(te["peak_hip_weight"][i]), 2),
+            # the largest share of the weight off the feet while taught (a robot held up
+            # by the teacher; a fall's last steps too)
+            "teaching_peak_weight_off_feet": round(float(te["peak_weight_off_feet"][i]), 3)})
     return rows
 
 

@@ -204,6 +204,7 @@ def teach(s: Hoap2StudySettings, runner: Runner, speeds: list[float],
             "intended_force": np.stack([f for _, f, _ in intended]),
             "t": np.stack([r[0] for r in records]), "record": np.stack([r[1] for r in records]),
             "failed": trace.failed, "peak_hip_weight": trace.metrics["peak_hip_weight"],
+            "peak_weight_off_feet": trace.metrics["peak_weight_off_feet"],
             "control_dt": env.dt}
 
 
