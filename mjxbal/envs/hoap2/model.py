@@ -30,14 +30,19 @@ SOLE_AHEAD = 0.01             # the sole's centre ahead of the ankle, m
 HIP_HALF_WIDTH = 0.039        # the hips (and feet) to each side of the pelvis centre, m
 
 
+def sole_corners(m: mujoco.MjModel) -> tuple[float, float, float]:
+    """A sole's contact corners (its FSR spheres, the only points that meet the floor)
+    relative to its ankle: the hindmost and foremost x and how far to either side (m)."""
+    at = m.site_pos[[m.site(s).id for s in FSR_SITES]]
+    return float(at[:, 0].min()), float(at[:, 0].max()), float(np.abs(at[:, 1]).max())
+
+
 def support_hull(m: mujoco.MjModel) -> tuple[float, float, float]:
     """The support polygon of the two soles standing side by side, relative to the ankles'
-    midpoint: the contact corners' (FSR spheres') hindmost and foremost x and outermost
-    |y| (m). Only the corners touch the floor, so this, not the sole's box, bounds the
-    ZMP."""
-    at = m.site_pos[[m.site(s).id for s in FSR_SITES]]
-    side = HIP_HALF_WIDTH + float(np.abs(at[:, 1]).max())
-    return float(at[:, 0].min()), float(at[:, 0].max()), side
+    midpoint: the contact corners' hindmost and foremost x and outermost |y| (m). Only
+    the corners touch the floor, so this, not the sole's box, bounds the ZMP."""
+    heel, toe, half_width = sole_corners(m)
+    return heel, toe, HIP_HALF_WIDTH + half_width
 
 
 def stance_qpos(m: mujoco.MjModel) -> np.ndarray:
@@ -108,7 +113,7 @@ class Hoap2Model:
         self.fsr_sites = np.array([m.site(s).id for s in FSR_SITES])
         self.fsr_sensors = np.array([m.sensor_adr[m.sensor(s).id] for s in FSR_SITES])
         # how far each sole's contact corners sit to either side of its ankle (m)
-        self.corner_half_width = float(np.abs(m.site_pos[self.fsr_sites, 1]).max())
+        self.corner_half_width = sole_corners(m)[2]
         self.sponge_sensor = int(m.sensor_adr[m.sensor("sponge").id])
         self.feet = np.array([m.body(f"{s}_foot").id for s in SIDES])
         self.fail_bodies = np.array([m.body(b).id for b in FAILURE_POINTS])
