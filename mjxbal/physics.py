@@ -15,6 +15,13 @@ in the SIMD lanes instead of LAPACK's batched triangular solves (`mjxbal.linalg`
 for `ars` (20 dofs), even for `darwin` (26) and slower for `hoap2` (33) in the bench's
 A/B (docs/speed.md), and a few seconds more to compile.
 
+MJX's line search runs its bracketing steps as a fixed-length scan with a `cond`, written
+so that it can be differentiated; under `vmap` that `cond` becomes a select, and every
+world pays all `ls_iterations` steps whatever it needs. Here it is a `while_loop` that
+stops when every world of the batch has stopped: each world takes the same steps, so the
+result is the scan's, and the batch pays only for its slowest world. Nothing
+differentiates through the physics step (reverse mode through a `while_loop` would fail).
+
 `step` is a `jax.jit` with `inline=True`: traced once per model and data shapes in a
 process, its equations reused by every program that steps the same model (a sweep's
 training segment and its push block), and inlined, so each program is what it was.
@@ -29,6 +36,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+from typing import Iterator
 
 import jax
 import jax.numpy as jnp
@@ -46,6 +54,31 @@ from mjxbal import linalg
 
 MAX_UNROLL = 8
 SUBSTITUTION_MAX_DOFS = 20
+
+
+def _while_scan_bounded(cond_fun, body_fun, init_val, max_iter):
+    """MJX's `_while_loop_scan` (at most `max_iter` bodies, stopping once `cond_fun`
+    fails) as a `while_loop`, which vmap ends when the last world is done."""
+    def going(carry):
+        val, trips = carry
+        return (trips < max_iter) & cond_fun(val)
+
+    def trip(carry):
+        val, trips = carry
+        return body_fun(val), trips + 1
+
+    return jax.lax.while_loop(going, trip, (init_val, 0))[0]
+
+
+@contextlib.contextmanager
+def _early_exit_linesearch() -> Iterator[None]:
+    """MJX's line search loops through `_while_scan_bounded` while a step is traced."""
+    found = _solver._while_loop_scan
+    _solver._while_loop_scan = _while_scan_bounded
+    try:
+        yield
+    finally:
+        _solver._while_loop_scan = found
 
 
 def _converged(m: mjx.Model, d: mjx.Data, ctx: _solver.Context) -> jax.Array:
@@ -114,9 +147,17 @@ def cholesky_solves(m: mjx.Model) -> contextlib.AbstractContextManager:
     return contextlib.nullcontext()
 
 
+@contextlib.contextmanager
+def tracing(m: mjx.Model) -> Iterator[None]:
+    """What MJX's stages are traced under here: the Cholesky solves of `cholesky_solves`
+    and the line search that ends with the batch's slowest world."""
+    with cholesky_solves(m), _early_exit_linesearch():
+        yield
+
+
 def _step(m: mjx.Model, d: mjx.Data) -> mjx.Data:
     """`mjx.step` (Euler or implicitfast) with the unrolled solver."""
-    with cholesky_solves(m):
+    with tracing(m):
         return _integrate(m, forward(m, d))
 
 

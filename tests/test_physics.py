@@ -49,3 +49,19 @@ def test_unrolled_solver_step_equals_mjx_step(robot):
         assert np.abs(a - b).max() <= 1e-5 * scale, f"{robot} {name}: {np.abs(a - b).max()} (scale {scale})"
     # the states touched the floor and the constraint forces were not trivial
     assert float(np.abs(np.asarray(ref.qfrc_constraint)).max()) > 1.0
+
+
+def test_early_exit_line_search_loop_is_mjx_scan_world_by_world():
+    """The line search's `while_loop` stands in for MJX's bounded scan: under vmap each
+    world stops where the scan stops (its own test failing, or the trip bound)."""
+    from mujoco.mjx._src import solver
+
+    def halve_until_small(loop, x):  # trips needed: 0, 2, 4, and 6 capped at 5
+        return loop(lambda v: v[0] > 1.0, lambda v: (v[0] / 2.0, v[1] + 1), (x, 0), 5)
+
+    starts = np.array([0.5, 3.0, 12.0, 50.0], np.float32)
+    expected = jax.vmap(lambda x: halve_until_small(solver._while_loop_scan, x))(starts)
+    got = jax.jit(jax.vmap(lambda x: halve_until_small(physics._while_scan_bounded, x)))(starts)
+    assert list(np.asarray(expected[1])) == [0, 2, 4, 5]
+    for ours, theirs in zip(got, expected, strict=True):
+        np.testing.assert_array_equal(np.asarray(ours), np.asarray(theirs))

@@ -86,8 +86,8 @@ def standing_batch(env: Env, batch: int, settle_steps: int = 10) -> Any:
 
 
 def _traced(m, stage: Stage, d):
-    """`stage(m, d)` with the Cholesky solves the step uses (`physics.cholesky_solves`)."""
-    with physics.cholesky_solves(m):
+    """`stage(m, d)` traced as the step traces it (`physics.tracing`)."""
+    with physics.tracing(m):
         return stage(m, d)
 
 
