@@ -2,11 +2,12 @@
 (so the per-stage times cover the whole step and nothing twice), and native MuJoCo's own
 timers are read for every stage."""
 import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from mjxbal import physics, robots
-from mjxbal.bench import profile
+from mjxbal.bench import ops, profile
 
 
 @pytest.fixture(scope="module")
@@ -44,3 +45,15 @@ def test_every_robot_bench_loop_builds(robot):
     a renamed study constant once broke `bench --robot arm` with no test failing."""
     train, env = robots.part(robot, "bench").training_loop(2, 1, 2, 1)
     assert callable(train) and env.name.startswith(robot)
+
+
+def test_op_profile_times_and_names_a_programs_ops():
+    """The op profile reads XLA's ops out of a profiler trace and names each by the
+    JAX operation behind it: a matrix product's dot is found, named `dot_general`."""
+    a = jnp.ones((192, 192), jnp.float32)
+    compiled = jax.jit(lambda a: jnp.tanh(a @ a + 1.0) @ a).lower(a).compile()
+    rows = ops.heaviest(compiled, (a,), per=1, repeats=2, top=10)
+    in_program = set(ops.sources(compiled.as_text()))
+    assert rows and all(r["us"] > 0 and r["op"] in in_program for r in rows), rows
+    assert any(r["source"].endswith("dot_general") for r in rows), rows
+    assert "dot_general" in ops.table("t", rows)

@@ -19,6 +19,7 @@ from mujoco.mjx._src import forward as fwd
 from mujoco.mjx._src.types import IntegratorType
 
 from mjxbal import physics
+from mjxbal.bench import ops
 from mjxbal.envs.contract import Env
 
 Stage = Callable[[Any, Any], Any]
@@ -91,20 +92,22 @@ def _traced(m, stage: Stage, d):
         return stage(m, d)
 
 
-def mjx_stages(env: Env, batch: int, repeats: int = 5) -> dict[str, float]:
+def mjx_stages(env: Env, batch: int, repeats: int = 5) -> dict[str, Any]:
     """Microseconds per world-step of each MJX stage (and the whole step, "step"),
-    vmapped over `batch` worlds on the default device; each compiled and timed alone."""
+    vmapped over `batch` worlds on the default device; each compiled and timed alone.
+    Under "heaviest ops", the whole step's heaviest XLA ops (`bench.ops.heaviest`)."""
     m, d = env.model, standing_batch(env, batch)
-    out = {}
+    out: dict[str, Any] = {}
     for name, (stage, _) in STAGES.items():
         run = jax.jit(jax.vmap(lambda d, stage=stage: _traced(m, stage, d)))
         nxt = jax.block_until_ready(run(d))
         out[name] = _best_time(lambda run=run, d=d: run(d), repeats) / batch * 1e6
         d = nxt
-    whole = jax.jit(jax.vmap(lambda d: physics.step(m, d)))
+    whole = jax.jit(jax.vmap(lambda d: physics.step(m, d))).lower(d).compile()
     jax.block_until_ready(whole(d))
     out["step"] = _best_time(lambda: whole(d), repeats) / batch * 1e6
     out["env step / substeps"] = _env_step(env, batch, repeats)
+    out["heaviest ops"] = ops.heaviest(whole, (d,), per=batch)
     return out
 
 
@@ -173,10 +176,14 @@ def table(robot: str, batch: int, mjx: dict[str, float], native: dict[str, float
 
 
 def profile(robot: str, env: Env, batch: int, n_control: int) -> dict[str, Any]:
-    """Both profiles of `robot`'s env at `batch`, as a JSON-ready dict with the table."""
+    """Both profiles of `robot`'s env at `batch`, as a JSON-ready dict with the tables:
+    the stages beside native MuJoCo's, then the MJX step's heaviest XLA ops."""
     mjx = mjx_stages(env, batch)
+    heavy = mjx.pop("heaviest ops")
     native = native_stages(env.mj_model, n_control, env.n_substeps)
+    ops_title = (f"{robot}: the whole MJX step's heaviest XLA ops, µs per world-step "
+                 f"({batch} worlds, one CPU device; a loop counts its body's ops too)")
     return {"robot": robot, "batch": batch, "mjx_us": {k: round(v, 3) for k, v in mjx.items()},
             "native_us": {k: round(v, 3) for k, v in native.items()},
-            "table": table(robot, batch, mjx, native)}
-
+            "heaviest_ops": [{**r, "us": round(r["us"], 3)} for r in heavy],
+            "table": table(robot, batch, mjx, native) + "\n\n" + ops.table(ops_title, heavy)}
