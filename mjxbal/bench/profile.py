@@ -92,12 +92,13 @@ def _traced(m, stage: Stage, d):
         return stage(m, d)
 
 
-def mjx_stages(env: Env, batch: int, repeats: int = 5) -> dict[str, Any]:
+def mjx_stages(env: Env, batch: int,
+               repeats: int = 5) -> tuple[dict[str, float], list[dict[str, Any]]]:
     """Microseconds per world-step of each MJX stage (and the whole step, "step"),
-    vmapped over `batch` worlds on the default device; each compiled and timed alone.
-    Under "heaviest ops", the whole step's heaviest XLA ops (`bench.ops.heaviest`)."""
+    vmapped over `batch` worlds on the default device, each compiled and timed alone;
+    and the whole step's heaviest XLA ops (`bench.ops.heaviest`)."""
     m, d = env.model, standing_batch(env, batch)
-    out: dict[str, Any] = {}
+    out = {}
     for name, (stage, _) in STAGES.items():
         run = jax.jit(jax.vmap(lambda d, stage=stage: _traced(m, stage, d)))
         nxt = jax.block_until_ready(run(d))
@@ -107,8 +108,7 @@ def mjx_stages(env: Env, batch: int, repeats: int = 5) -> dict[str, Any]:
     jax.block_until_ready(whole(d))
     out["step"] = _best_time(lambda: whole(d), repeats) / batch * 1e6
     out["env step / substeps"] = _env_step(env, batch, repeats)
-    out["heaviest ops"] = ops.heaviest(whole, (d,), per=batch)
-    return out
+    return out, ops.heaviest(whole, (d,), per=batch)
 
 
 def _env_step(env: Env, batch: int, repeats: int) -> float:
@@ -178,8 +178,7 @@ def table(robot: str, batch: int, mjx: dict[str, float], native: dict[str, float
 def profile(robot: str, env: Env, batch: int, n_control: int) -> dict[str, Any]:
     """Both profiles of `robot`'s env at `batch`, as a JSON-ready dict with the tables:
     the stages beside native MuJoCo's, then the MJX step's heaviest XLA ops."""
-    mjx = mjx_stages(env, batch)
-    heavy = mjx.pop("heaviest ops")
+    mjx, heavy = mjx_stages(env, batch)
     native = native_stages(env.mj_model, n_control, env.n_substeps)
     ops_title = (f"{robot}: the whole MJX step's heaviest XLA ops, µs per world-step "
                  f"({batch} worlds, one CPU device; a loop counts its body's ops too)")
