@@ -15,7 +15,7 @@ float round-off (the order of the sums)."""
 from __future__ import annotations
 
 import contextlib
-from typing import Iterator
+from unittest import mock
 
 import jax
 import jax.numpy as jnp
@@ -72,13 +72,7 @@ def cho_solve(c_and_lower: tuple[jax.Array, bool], b: jax.Array, **kwargs) -> ja
     return cho_solve_lower(jnp.tril(factor), b)   # the other triangle is unspecified
 
 
-@contextlib.contextmanager
-def substitution_solves() -> Iterator[None]:
+def substitution_solves() -> contextlib.AbstractContextManager:
     """Within it, `jax.scipy.linalg.cho_solve` (which MJX's step calls) is `cho_solve`;
     used only around tracing a physics step (nested uses restore what they found)."""
-    found = jax.scipy.linalg.cho_solve
-    jax.scipy.linalg.cho_solve = cho_solve
-    try:
-        yield
-    finally:
-        jax.scipy.linalg.cho_solve = found
+    return mock.patch.object(jax.scipy.linalg, "cho_solve", cho_solve)

@@ -37,6 +37,7 @@ from __future__ import annotations
 import contextlib
 import io
 from typing import Iterator
+from unittest import mock
 
 import jax
 import jax.numpy as jnp
@@ -70,15 +71,9 @@ def _while_scan_bounded(cond_fun, body_fun, init_val, max_iter):
     return jax.lax.while_loop(going, trip, (init_val, 0))[0]
 
 
-@contextlib.contextmanager
-def _early_exit_linesearch() -> Iterator[None]:
+def _early_exit_linesearch() -> contextlib.AbstractContextManager:
     """MJX's line search loops through `_while_scan_bounded` while a step is traced."""
-    found = _solver._while_loop_scan
-    _solver._while_loop_scan = _while_scan_bounded
-    try:
-        yield
-    finally:
-        _solver._while_loop_scan = found
+    return mock.patch.object(_solver, "_while_loop_scan", _while_scan_bounded)
 
 
 def _converged(m: mjx.Model, d: mjx.Data, ctx: _solver.Context) -> jax.Array:

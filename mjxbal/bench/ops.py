@@ -60,10 +60,8 @@ def heaviest(compiled: Any, args: tuple, per: int, repeats: int = 5,
     the program's own instructions, not the runtime's events."""
     named = sources(compiled.as_text())
     spent = op_seconds(lambda: compiled(*args), repeats)
-    ranked = sorted(((op, t) for op, t in spent.items() if op in named), key=lambda kv: -kv[1])
-    ranked = ranked[:top]
-    return [{"op": op, "us": seconds / per * 1e6, "source": named.get(op, "")}
-            for op, seconds in ranked]
+    ours = sorted((op for op in spent if op in named), key=lambda op: -spent[op])[:top]
+    return [{"op": op, "us": spent[op] / per * 1e6, "source": named[op]} for op in ours]
 
 
 def table(title: str, rows: list[dict[str, Any]]) -> str:
