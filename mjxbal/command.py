@@ -145,7 +145,12 @@ def run_job(prog: str, devices: int, job: Callable[[int, Log], str],
     not to), run `job(device count, log)` and print what it returns. `flags` carries
     --quiet/--verbose (`console.add_console_flags`); without --verbose the native
     libraries' messages go to `log_dir`/native.log. A device count JAX cannot give or a
-    `Refused` job is one line and exit 2."""
+    `Refused` job, or an XLA_FLAGS that XLA refuses, is one line and exit 2."""
+    from mjxbal import devices as devices_mod
+
+    problem = devices_mod.xla_flags_problem()
+    if problem:
+        return fail(prog, problem)
     verbose = bool(getattr(flags, "verbose", False))
     cluster = cluster_from(flags) if hasattr(flags, "num_processes") else None
     path = None if verbose else console.default_log_path(log_dir, cluster)

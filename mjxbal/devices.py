@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import platform
 import re
+import subprocess
 import sys
 
 # XLA:CPU may contract a multiply and an add into one fused multiply-add where it
@@ -115,3 +116,25 @@ def start(requested: int = 0, cores: int = 0) -> int:
     exact_arithmetic()
     use_cpu_cores(cores or host_cores())
     return resolve(requested)
+
+
+# The flags mjxbal itself sets: XLA knows them, so a job with only these needs no check.
+_OWN_FLAGS = re.compile(r"--xla_force_host_platform_device_count=\d+|" + re.escape(EXACT_FLAG))
+_FATAL_LINE = re.compile(r"^F\d{4} [\d:.]+\s+\d+ [^\]]*\] (.*)$", re.M)
+
+
+def xla_flags_problem() -> str | None:
+    """What XLA says of the user's XLA_FLAGS, or None if they are fine. XLA ends the
+    process at its first job on a flag it does not know, with its message on file
+    descriptor 2, which the command lines send to a log file; so before a job starts,
+    flags beyond mjxbal's own are tried in a short child process (only then: it costs
+    an import of JAX)."""
+    flags = os.environ.get("XLA_FLAGS", "")
+    if not _OWN_FLAGS.sub("", flags).strip():
+        return None
+    child = subprocess.run([sys.executable, "-c", "import jax; jax.devices()"],
+                           capture_output=True, text=True, env=dict(os.environ))
+    if child.returncode == 0:
+        return None
+    said = _FATAL_LINE.findall(child.stderr) or child.stderr.strip().splitlines()[-1:]
+    return f"XLA_FLAGS: {said[-1] if said else 'XLA could not start with them'}"

@@ -187,3 +187,18 @@ def _two_processes(args, out):
     assert [p.returncode for p in procs] == [0, 0], [r[1][-2000:] for r in results]
     assert json.loads((out / "sweep.json").read_text())["meta"]["processes"] == 2
     return out
+
+
+@pytest.mark.timeout(60)
+def test_xla_flags_are_tried_only_beyond_mjxbals_own(monkeypatch):
+    """mjxbal's own flags need no child process; a flag XLA knows passes; one it does
+    not is named in the refusal (`devices.xla_flags_problem`)."""
+    from mjxbal import devices
+    monkeypatch.setenv("XLA_FLAGS", f"--xla_force_host_platform_device_count=2 {devices.EXACT_FLAG}")
+    monkeypatch.setattr(devices.subprocess, "run", None)   # would fail if it ran
+    assert devices.xla_flags_problem() is None
+    monkeypatch.undo()
+    monkeypatch.setenv("XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false")
+    assert devices.xla_flags_problem() is None
+    monkeypatch.setenv("XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false --xla_no_such_flag=1")
+    assert "--xla_no_such_flag=1" in devices.xla_flags_problem()

@@ -226,6 +226,17 @@ def test_more_devices_than_the_host_gives_are_refused(tmp_path):
     assert r.returncode == 2 and "this host can give 2" in r.stderr
 
 
+@pytest.mark.timeout(120)
+def test_xla_flags_xla_refuses_are_one_line_and_exit_2(tmp_path):
+    """XLA ends the process on a flag it does not know, its message on the descriptor
+    the command lines send to a log: the flags are tried first, and the refusal named."""
+    r = run_sweep(*TINY, "--out", str(tmp_path / "x"),
+                  env={"XLA_FLAGS": "--xla_no_such_flag=1"})
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr[-2000:]
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "XLA_FLAGS" in lines[0] and "xla_no_such_flag" in lines[0]
+
+
 @pytest.mark.parametrize("args", [["--sizes", "0"], ["--sizes", "x"], ["--robot", "nosuchbot"],
                                   ["--platform", "tpu"], ["--first-step", "--sizes", "8,16"],
                                   ["--first-step", "--profile"]])
