@@ -27,7 +27,10 @@ process, its equations reused by every program that steps the same model (a swee
 training segment and its push block), and inlined, so each program is what it was.
 
 Unrolling grows the compiled program with the iteration count, so models asking for
-more than `MAX_UNROLL` iterations keep MJX's while loop.
+more than `MAX_UNROLL` iterations keep MJX's while loop, with one change: under `vmap`
+its last few worlds finish in a batch of their own (`mjxbal.stragglers`) rather than
+holding the whole batch to the slowest world's iterations; each world's result is the
+loop's, bit for bit.
 
 This leans on MJX internals (`mujoco.mjx._src`), hence the exact mujoco-mjx pin in
 pyproject.toml; the test against `mjx.step` catches a change of meaning on a bump.
@@ -51,7 +54,7 @@ from mujoco.mjx._src import sensor as _sensor
 from mujoco.mjx._src import solver as _solver
 from mujoco.mjx._src.types import DisableBit, IntegratorType, SolverType
 
-from mjxbal import linalg
+from mjxbal import linalg, stragglers
 
 MAX_UNROLL = 8
 SUBSTITUTION_MAX_DOFS = 20
@@ -101,13 +104,8 @@ def _iteration(m: mjx.Model, d: mjx.Data, ctx: _solver.Context) -> _solver.Conte
 def solve(m: mjx.Model, d: mjx.Data) -> mjx.Data:
     """Constraint forces and `qacc`, as `mjx`'s solver finds them, unrolled."""
     if m.opt.iterations > MAX_UNROLL:
-        return _solver.solve(m, d)
-    qacc = d.qacc_smooth
-    if not m.opt.disableflags & DisableBit.WARMSTART:
-        warm = _solver.Context.create(m, d.replace(qacc=d.qacc_warmstart), grad=False)
-        smooth = _solver.Context.create(m, d.replace(qacc=d.qacc_smooth), grad=False)
-        qacc = jnp.where(warm.cost < smooth.cost, d.qacc_warmstart, d.qacc_smooth)
-    d = d.replace(qacc=qacc)
+        return _solve_looped(m, d)
+    d = _warm_start(m, d)
     ctx = _solver.Context.create(m, d)
     if m.opt.iterations == 1:  # mjx runs its single iteration unconditionally too
         ctx = _iteration(m, d, ctx)
@@ -116,6 +114,36 @@ def solve(m: mjx.Model, d: mjx.Data) -> mjx.Data:
             done = _converged(m, d, ctx)
             nxt = _iteration(m, d, ctx)
             ctx = jax.tree.map(lambda old, new, done=done: jnp.where(done, old, new), ctx, nxt)
+    return d.tree_replace({"qfrc_constraint": ctx.qfrc_constraint, "qacc": ctx.qacc,
+                           "_impl.efc_force": ctx.efc_force})
+
+
+def _warm_start(m: mjx.Model, d: mjx.Data) -> mjx.Data:
+    """`d` with the solver's first `qacc`: the warm start or the smooth acceleration,
+    whichever costs less (MJX's choice)."""
+    qacc = d.qacc_smooth
+    if not m.opt.disableflags & DisableBit.WARMSTART:
+        warm = _solver.Context.create(m, d.replace(qacc=d.qacc_warmstart), grad=False)
+        smooth = _solver.Context.create(m, d.replace(qacc=d.qacc_smooth), grad=False)
+        qacc = jnp.where(warm.cost < smooth.cost, d.qacc_warmstart, d.qacc_smooth)
+    return d.replace(qacc=qacc)
+
+
+def _solve_looped(m: mjx.Model, d: mjx.Data) -> mjx.Data:
+    """MJX's `solver.solve` (warm start, then iterations until its stopping test fails),
+    its loop one whose stragglers finish apart under vmap (`mjxbal.stragglers`)."""
+    d = _warm_start(m, d)
+
+    def going(ctx, md):
+        m, d = md
+        return (ctx.solver_niter < m.opt.iterations) & ~_converged(m, d, ctx)
+
+    def trip(ctx, md):
+        m, d = md
+        with tracing(m):     # a vmap rule is traced after the step's own `tracing` ends
+            return _iteration(m, d, ctx)
+
+    ctx = stragglers.while_loop(going, trip, _solver.Context.create(m, d), (m, d))
     return d.tree_replace({"qfrc_constraint": ctx.qfrc_constraint, "qacc": ctx.qacc,
                            "_impl.efc_force": ctx.efc_force})
 

@@ -1,4 +1,5 @@
-"""`mjxbal.physics.step` (solver iterations unrolled) is `mjx.step`, state by state.
+"""`mjxbal.physics.step` (solver iterations unrolled, or looped with stragglers apart) is
+`mjx.step`, state by state.
 
 Along pushed, contact-rich trajectories of each robot (stepped by native MuJoCo, so
 that only the two single steps compile), one step of each from the same state must give
@@ -65,3 +66,31 @@ def test_early_exit_line_search_loop_is_mjx_scan_world_by_world():
     assert list(np.asarray(expected[1])) == [0, 2, 4, 5]
     for ours, theirs in zip(got, expected, strict=True):
         np.testing.assert_array_equal(np.asarray(ours), np.asarray(theirs))
+
+
+@pytest.mark.slow  # two more compiles of a 20-dof step (~1 min)
+def test_looped_solver_finishing_stragglers_apart_is_mjx_loop_bit_for_bit():
+    """A model asking for more than `MAX_UNROLL` iterations keeps a solver loop, whose
+    last worlds finish apart (`mjxbal.stragglers`): along the pushed trajectories each
+    world's next state is MJX's own loop's, bit for bit, and `mjx.step`'s to round-off."""
+    from unittest import mock
+
+    from mujoco.mjx._src import solver
+
+    m = envs.make("ars").mj_model
+    m.opt.iterations = physics.MAX_UNROLL + 4
+    mx = mjx.put_model(m)
+    batch = _states(m, np.array([[400.0, 0, 0], [0, -300.0, 0], [-250.0, 250.0, 0]])
+                    * m.body_mass.sum() / 70.0)
+
+    def mjx_loop(d):
+        with mock.patch.object(physics, "_solve_looped", solver.solve):
+            return physics._step(mx, d)
+
+    ours = jax.jit(jax.vmap(lambda d: physics.step(mx, d)))(batch)
+    theirs = jax.jit(jax.vmap(mjx_loop))(batch)
+    for a, b in zip(jax.tree.leaves(ours), jax.tree.leaves(theirs), strict=True):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    ref = jax.jit(jax.vmap(mjx.step, (None, 0)))(mx, batch)
+    scale = max(1.0, float(np.abs(np.asarray(ref.qacc)).max()))
+    assert np.abs(np.asarray(ref.qacc) - np.asarray(ours.qacc)).max() <= 1e-5 * scale
