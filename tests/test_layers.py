@@ -9,7 +9,7 @@ import pytest
 
 PACKAGE = pathlib.Path(__file__).resolve().parents[1] / "mjxbal"
 INFRA = {"files", "settings", "command", "console", "cluster", "devices", "batching", "compile_cache",
-         "exported", "physics", "linalg", "stack", "registry"}
+         "exported", "physics", "linalg", "stragglers", "stack", "registry"}
 LAYER = {"envs": 1, "agents": 1, "loops": 2, "runner": 3, "compat": 3, "robots": 4, "render": 5,
          "sweep": 5, "experiments": 5, "bench": 5}
 CLIS = {"sweep", "experiments", "bench", "render"}

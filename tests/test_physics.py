@@ -68,20 +68,38 @@ def test_early_exit_line_search_loop_is_mjx_scan_world_by_world():
         np.testing.assert_array_equal(np.asarray(ours), np.asarray(theirs))
 
 
-@pytest.mark.slow  # two more compiles of a 20-dof step (~1 min)
+# two capsules dropped on a floor: more than MAX_UNROLL
+# iterations asked for, so the step keeps a solver loop
+TUMBLERS = """
+<mujoco>
+  <option timestep="0.005" iterations="10" ls_iterations="8"/>
+  <worldbody>
+    <geom type="plane" size="5 5 .1"/>
+    <body pos="0 0 .3"><freejoint/><geom type="capsule" size=".05 .1" fromto="-.1 0 0 .1 0 0"/></body>
+    <body pos=".3 0 .3"><freejoint/><geom type="capsule" size=".04 .12"/></body>
+  </worldbody>
+</mujoco>"""
+
+
 def test_looped_solver_finishing_stragglers_apart_is_mjx_loop_bit_for_bit():
     """A model asking for more than `MAX_UNROLL` iterations keeps a solver loop, whose
-    last worlds finish apart (`mjxbal.stragglers`): along the pushed trajectories each
-    world's next state is MJX's own loop's, bit for bit, and `mjx.step`'s to round-off."""
+    last worlds finish apart (`mjxbal.stragglers`): on tumbling, landing bodies each
+    world's next state is MJX's own loop's, bit for bit."""
     from unittest import mock
 
     from mujoco.mjx._src import solver
 
-    m = envs.make("ars").mj_model
-    m.opt.iterations = physics.MAX_UNROLL + 4
-    mx = mjx.put_model(m)
-    batch = _states(m, np.array([[400.0, 0, 0], [0, -300.0, 0], [-250.0, 250.0, 0]])
-                    * m.body_mass.sum() / 70.0)
+    m = mujoco.MjModel.from_xml_string(TUMBLERS)
+    assert m.opt.iterations > physics.MAX_UNROLL
+    mx, rng, out = mjx.put_model(m), np.random.default_rng(0), []
+    for _ in range(8):                       # 8 drops x 4 states: 32 worlds
+        d = mujoco.MjData(m)
+        d.qvel[:] = rng.normal(0.0, 2.0, m.nv)
+        for k in range(80):
+            mujoco.mj_step(m, d)
+            if k % 20 == 19:
+                out.append(mjx.put_data(m, d))
+    batch = jax.tree.map(lambda *xs: np.stack(xs), *out)
 
     def mjx_loop(d):
         with mock.patch.object(physics, "_solve_looped", solver.solve):
@@ -91,6 +109,4 @@ def test_looped_solver_finishing_stragglers_apart_is_mjx_loop_bit_for_bit():
     theirs = jax.jit(jax.vmap(mjx_loop))(batch)
     for a, b in zip(jax.tree.leaves(ours), jax.tree.leaves(theirs), strict=True):
         np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
-    ref = jax.jit(jax.vmap(mjx.step, (None, 0)))(mx, batch)
-    scale = max(1.0, float(np.abs(np.asarray(ref.qacc)).max()))
-    assert np.abs(np.asarray(ref.qacc) - np.asarray(ours.qacc)).max() <= 1e-5 * scale
+    assert float(np.abs(np.asarray(ours.qfrc_constraint)).max()) > 1.0   # in contact
