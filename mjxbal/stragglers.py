@@ -17,6 +17,8 @@ from typing import Any, Callable
 import jax
 import jax.numpy as jnp
 
+from mjxbal.batching import tree_where
+
 Carry = Any
 # the share of the batch that finishes apart: chosen before measuring, so that a trip of
 # the stragglers' loop costs at most an eighth of a trip of the whole batch's
@@ -63,11 +65,6 @@ def _broadcast(tree: Any, batched: Any, size: int) -> Any:
                         tree, batched)
 
 
-def _select(live: jax.Array, new: Carry, old: Carry) -> Carry:
-    return jax.tree.map(lambda n, o: jnp.where(live.reshape(-1, *(1,) * (n.ndim - 1)), n, o),
-                        new, old)
-
-
 def _batched_loop(going, trip, carry, operand, more_than: int) -> Carry:
     """vmap's own while loop (a trip for all, the finished kept by a select) while more
     than `more_than` worlds are going."""
@@ -75,7 +72,7 @@ def _batched_loop(going, trip, carry, operand, more_than: int) -> Carry:
         return jnp.sum(going(c, operand)) > more_than
 
     def body(c):
-        return _select(going(c, operand), trip(c, operand), c)
+        return tree_where(going(c, operand), trip(c, operand), c)
 
     return jax.lax.while_loop(cond, body, carry)
 
@@ -95,7 +92,7 @@ def _finish_apart(going, trip, carry, operand_batched, rows: int, size: int) -> 
         return jnp.any(real & going(c, part_operand))
 
     def body(c):
-        return _select(real & going(c, part_operand), trip(c, part_operand), c)
+        return tree_where(real & going(c, part_operand), trip(c, part_operand), c)
 
     part = jax.lax.while_loop(cond, body, part)
     return jax.tree.map(lambda x, p: x.at[index].set(p, mode="drop"), carry, part)
