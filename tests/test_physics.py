@@ -81,6 +81,9 @@ TUMBLERS = """
 </mujoco>"""
 
 
+# slow: it compiles two whole MJX pipelines for one toy model; the default
+# suite keeps the stragglers' loop bit for bit on small loops (tests/test_stragglers.py)
+@pytest.mark.slow
 def test_looped_solver_finishing_stragglers_apart_is_mjx_loop_bit_for_bit():
     """A model asking for more than `MAX_UNROLL` iterations keeps a solver loop, whose
     last worlds finish apart (`mjxbal.stragglers`): on tumbling, landing bodies each
