@@ -14,11 +14,9 @@ from mjxbal.envs.push import PushTask, push_force
 N_STEPS = 50  # one compiled rollout length (1 s) serves every test here
 
 
-@pytest.fixture(scope="module")
-def rollout(ars_env):
-    """Jitted: N_STEPS control steps from a given start data under a push and a fixed
-    action; returns the final State, and the observation, reward and qpos of each step."""
-    env = ars_env
+def scan_rollout(env):
+    """Jitted: N_STEPS control steps of `env` from a given start data under a push and a
+    fixed action; returns the final State, and the observation, reward and qpos of each step."""
 
     def run(data, push, action):
         s = env.reset(jax.random.PRNGKey(0), push).replace(data=data)
@@ -30,6 +28,11 @@ def rollout(ars_env):
         return jax.lax.scan(body, s, None, length=N_STEPS)
 
     return jax.jit(run)
+
+
+@pytest.fixture(scope="module")
+def rollout(ars_env):
+    return scan_rollout(ars_env)
 
 
 @pytest.fixture(scope="module")
@@ -154,23 +157,20 @@ def test_nonfinite_state_is_a_failure(ars_env, rollout, standing):
     assert np.isfinite(np.asarray(obs)).all(), "observations stay finite for the learner"
 
 
-def test_continuous_arms_are_the_discrete_swings_where_they_meet(ars_env):
+def test_continuous_arms_are_the_discrete_swings_where_they_meet(ars_env, rollout, standing):
     """`arms="continuous"` on a swing's own (pitch, roll) steps to the discrete action's
-    state bit for bit; a mirrored action flips the roll only; other modes are refused."""
+    state bit for bit; a mirrored action flips the roll only; other modes are refused.
+    (The discrete side is the module's compiled rollout.)"""
     cont = envs.make("ars", arms="continuous")
     assert cont.action_spec.shape == (2,) and ars_env.num_actions == 9
     task = PushTask.make(np.pi / 2, 20.0)
-    start = ars_env.reset(jax.random.PRNGKey(0), task)
-
-    def steps(env, action):
-        return jax.jit(lambda s: jax.lax.fori_loop(0, 5, lambda i, st: env.step(st, action, task), s))(start)
-
     k = 5
-    a = steps(ars_env, jnp.int32(k))
-    b = steps(cont, ars_env.actions[k])
-    np.testing.assert_array_equal(a.data.qpos, b.data.qpos)
-    np.testing.assert_array_equal(a.obs, b.obs)
-    _, mirrored = cont.mirror(start.obs, jnp.asarray([0.5, 0.25]))
+    _, (a_obs, _, a_qpos) = rollout(standing, task, jnp.int32(k))
+    _, (b_obs, _, b_qpos) = scan_rollout(cont)(standing, task, ars_env.actions[k])
+    np.testing.assert_array_equal(a_qpos, b_qpos)
+    np.testing.assert_array_equal(a_obs, b_obs)
+    assert float(jnp.abs(a_qpos[-1] - a_qpos[0]).max()) > 0.01, "the swing moved the body"
+    _, mirrored = cont.mirror(a_obs[0], jnp.asarray([0.5, 0.25]))
     np.testing.assert_array_equal(mirrored, [0.5, -0.25])
     with pytest.raises(ValueError, match="arms must be one of"):
         envs.make("ars", arms="both")

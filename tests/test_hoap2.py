@@ -50,8 +50,9 @@ def test_model_matches_spec():
 
 def test_sole_sensors_and_physics_match_native_mujoco():
     """The eight FSR readings of MJX equal native MuJoCo's at the stance, and 40 physics
-    steps under the same torques end in the same state."""
-    from mjxbal import physics
+    steps under the same torques end in the same state. (One program: a step's sensors
+    are read at the state it starts from, in MJX as in MuJoCo, so the first step's are
+    the stance's.)"""
     from mjxbal.envs import base
     from mjxbal.envs.hoap2.model import stance_qpos
     m, mx = base.load_model("hoap2.xml")
@@ -59,14 +60,22 @@ def test_sole_sensors_and_physics_match_native_mujoco():
     d.qpos[:] = stance_qpos(m)
     d.ctrl[:] = np.random.default_rng(0).uniform(-0.5, 0.5, m.nu)
     mujoco.mj_forward(m, d)
-    dx = jax.jit(base.mjx.forward)(mx, base.put_data(m, d))
-    np.testing.assert_allclose(np.asarray(dx.sensordata[:8]), d.sensordata[:8], atol=0.05)
-    run = jax.jit(lambda x: jax.lax.fori_loop(0, 40, lambda i, y: physics.step(mx, y), x))
-    end = run(dx)
+    run = jax.jit(lambda x: jax.lax.scan(lambda y, _: _sensed_step(mx, y), x, None, length=40))
+    end, sensed = run(base.put_data(m, d))
+    native = []
     for _ in range(40):
         mujoco.mj_step(m, d)
+        native.append(d.sensordata[:8].copy())
+    np.testing.assert_allclose(np.asarray(sensed[0]), native[0], atol=0.05)
     np.testing.assert_allclose(np.asarray(end.qpos), d.qpos, atol=2e-3)
-    np.testing.assert_allclose(np.asarray(end.sensordata[:8]), d.sensordata[:8], atol=0.5)
+    np.testing.assert_allclose(np.asarray(sensed[-1]), native[-1], atol=0.5)
+
+
+def _sensed_step(mx, data):
+    """One physics step, and the sole sensors it read (at the state it started from)."""
+    from mjxbal import physics
+    after = physics.step(mx, data)
+    return after, after.sensordata[:8]
 
 
 def test_board_frame_round_trip_and_path_interpolation():
