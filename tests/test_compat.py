@@ -116,6 +116,7 @@ def rollout_random(env):
     return Policy(act=lambda memory, obs, key: (env.action_spec.sample(key), memory))
 
 
+@pytest.mark.slow  # the wrappers' contract is checked by the default tests above
 def test_purejaxrl_ppo_learns_the_slider_better_than_random():
     env = ScoredSliderEnv()
     gym = GymnaxEnv(env, draw_push)

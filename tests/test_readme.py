@@ -1,5 +1,6 @@
 """The README's quickstart runs as written in a fresh process; the library page's
-examples run as written, and the same seed gives the same Q-table bit for bit."""
+examples run as written, and the same seed gives the same Q-table bit for bit. (All slow:
+each compiles the pages' own programs for code paths the default suite checks.)"""
 import os
 import pathlib
 import re
@@ -14,6 +15,7 @@ README = ROOT / "README.md"
 LIBRARY = ROOT / "docs" / "library.md"
 
 
+@pytest.mark.slow  # four ars programs in a fresh interpreter; each piece has its default test
 @pytest.mark.timeout(500)
 def test_quickstart_runs_as_written(tmp_path):
     """Make, jit, vmap, train with a progress hook, roll out and draw: the README's one
@@ -42,6 +44,7 @@ def readme_example() -> str:
     return examples[0]
 
 
+@pytest.mark.slow  # test_qlearning's reproducibility, on the page's ars programs
 @pytest.mark.timeout(400)
 def test_readme_example_runs_and_is_reproducible(capsys):
     namespace: dict = {}
@@ -64,6 +67,7 @@ def _block(marker: str) -> str:
     return found[0]
 
 
+@pytest.mark.slow  # test_contract's shapes and errors, on the page's nao programs
 @pytest.mark.timeout(400)
 def test_readme_env_example_runs_as_written(capsys):
     """Make an env, read its action spec and dt, jit and vmap reset/step, and get the
