@@ -100,6 +100,25 @@ def test_store_only_with_the_xla_cache_and_not_switched_off(monkeypatch):
         assert exported.for_job({}) is None
 
 
+def test_programs_are_keyed_by_the_packages_own_files_only(monkeypatch):
+    """The source digest walks the mjxbal package (its code and its models), not the
+    checkout around it: editing a test or an experiment script, or a venv inside the
+    checkout, must not retire the stored programs, and an installed mjxbal must not hash
+    all of site-packages."""
+    import mjxbal
+    walked = []
+    monkeypatch.setattr(exported, "folder_digest", lambda folder, suffixes: walked.append(
+        (folder, suffixes)) or "digest")
+    exported.source_digest.cache_clear()
+    try:
+        exported.source_digest()
+    finally:
+        exported.source_digest.cache_clear()
+    (folder, suffixes), = walked
+    assert os.path.samefile(folder, os.path.dirname(mjxbal.__file__))
+    assert os.path.isfile(os.path.join(folder, "assets", "arm.xml")) and ".xml" in suffixes
+
+
 def test_a_model_changed_at_run_time_keys_the_jobs_programs_apart(tmp_path):
     """A job's programs close over its envs' model arrays: a native model put changed (a
     friction, as a script's patched loader would) changes the key of every program
