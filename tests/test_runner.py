@@ -91,6 +91,28 @@ def test_other_settings_or_versions_are_refused(tmp_path):
         ckpt.restore("seq", {"x": jnp.zeros(3), "n": jnp.int32(0)})
 
 
+def test_a_checkpoint_of_other_mjxbal_code_is_refused(tmp_path, monkeypatch):
+    """Pieces computed by two versions of the code are never mixed: a checkpoint saved
+    before a package file changed, or by an mjxbal that kept no source digest, is
+    refused in one line naming the code."""
+    import json
+
+    from mjxbal.runner import checkpoint as ckpt_mod
+    toy, versions = {"job": "toy"}, {"mjxbal": "test"}
+    Checkpoint(str(tmp_path), toy, versions, resume=False).save("seq", {"x": jnp.ones(3)}, n=1)
+    assert Checkpoint(str(tmp_path), toy, versions, resume=True).get("n") == 1
+    monkeypatch.setattr(ckpt_mod, "source_digest", lambda: "edited")
+    with pytest.raises(CheckpointError, match="other mjxbal code"):
+        Checkpoint(str(tmp_path), toy, versions, resume=True)
+    monkeypatch.undo()
+    progress = tmp_path / "progress.json"
+    saved = json.loads(progress.read_text())
+    del saved["versions"][ckpt_mod.CODE_KEY]          # as an older mjxbal wrote it
+    progress.write_text(json.dumps(saved))
+    with pytest.raises(CheckpointError, match="other mjxbal code"):
+        Checkpoint(str(tmp_path), toy, versions, resume=True)
+
+
 def test_killed_dqn_group_resumes_to_the_same_runs(tmp_path):
     from test_dqn import ENV, FAST
 

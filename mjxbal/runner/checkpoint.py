@@ -1,9 +1,11 @@
 """Checkpoints of a running job: each finished piece of work (a training segment, an
 evaluated block, a segment of a DQN group) is saved with orbax under `<out>/.checkpoint/`,
 and a small `progress.json` (written atomically) says which pieces are done, with which
-settings and which versions, so that a resumed job continues without redoing finished
-work. A checkpoint that cannot be used (other settings or versions, a damaged file)
-raises `CheckpointError` with a one-line reason, never a half-restored state."""
+settings, which versions and which mjxbal code (the digest of the package's files), so
+that a resumed job continues without redoing finished work, and never mixes pieces that
+two versions of the code computed. A checkpoint that cannot be used (other settings,
+versions or code, a damaged file) raises `CheckpointError` with a one-line reason, never
+a half-restored state."""
 from __future__ import annotations
 
 import json
@@ -18,7 +20,10 @@ import jax
 import jax.numpy as jnp
 
 from mjxbal.command import Refused
+from mjxbal.exported import source_digest
 from mjxbal.files import atomic_write, folder_digest
+
+CODE_KEY = "mjxbal source"   # the package files' digest, among a checkpoint's versions
 
 
 class CheckpointError(Refused):
@@ -43,9 +48,20 @@ def _load_progress(path: str) -> dict[str, Any]:
     return saved
 
 
+def _what_differs(what: str, saved: Any, now: dict[str, Any]) -> str:
+    """`what` for the refusal: "settings", "versions", or the code when only the
+    package's files changed (a checkpoint from before the digest was kept counts)."""
+    if what == "versions" and isinstance(saved, dict):
+        rest = {k: v for k, v in saved.items() if k != CODE_KEY}
+        if rest == {k: v for k, v in now.items() if k != CODE_KEY}:
+            return "mjxbal code (a file of the package changed since it was saved)"
+    return what
+
+
 class Checkpoint:
-    """The pieces of one job saved so far. `settings` and `versions` (JSON values) must
-    match for a resume; without `resume` any old checkpoint is cleared."""
+    """The pieces of one job saved so far. `settings` and `versions` (JSON values; the
+    package's source digest is added to the versions) must match for a resume; without
+    `resume` any old checkpoint is cleared."""
 
     def __init__(self, folder: str, settings: dict[str, Any], versions: dict[str, str],
                  resume: bool):
@@ -57,6 +73,7 @@ class Checkpoint:
         solo = ocp.options.MultiprocessingOptions(primary_host=me, active_processes={me})
         self.folder = os.path.abspath(folder)
         # as JSON gives it back (tuples become lists), so that a resume compares like with like
+        versions = versions | {CODE_KEY: source_digest()}
         self.stamp = json.loads(json.dumps({"settings": settings, "versions": versions}))
         self._ckpt = ocp.StandardCheckpointer(multiprocessing_options=solo) \
             if jax.process_count() > 1 else ocp.StandardCheckpointer()
@@ -69,7 +86,8 @@ class Checkpoint:
             for what in ("settings", "versions"):
                 if saved.get(what) != self.stamp[what]:
                     raise CheckpointError(
-                        f"the checkpoint in {self.folder} was made with other {what}; "
+                        f"the checkpoint in {self.folder} was made with other "
+                        f"{_what_differs(what, saved.get(what), self.stamp[what])}; "
                         "rerun without --resume to start over")
             self.done = saved["done"]
             self.digests = saved.get("digests", {})
