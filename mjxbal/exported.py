@@ -55,12 +55,8 @@ def models_digest() -> str:
 def source_digest() -> str:
     """A hash of mjxbal's own code and models (every .py and .xml file under the
     package): a changed file must not load a program traced from the old one."""
-    return folder_digest(package_folder(), (".py", ".xml"))
-
-
-def package_folder() -> str:
-    """The folder of the mjxbal package (this module sits at its top)."""
-    return os.path.dirname(os.path.abspath(__file__))
+    package = os.path.dirname(os.path.abspath(__file__))   # this module sits at its top
+    return folder_digest(package, (".py", ".xml"))
 
 
 def for_job(stamp: dict[str, Any], xla_cache: str | None = None, models: bool = True
