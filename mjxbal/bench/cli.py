@@ -3,8 +3,10 @@
 For each batch size: physics steps per second of mjxbal's jitted training loop for the
 robot (ars: Q-learning with the env's leg controller, push, features, rewards, act and
 update; nao: DQN runs, each with its env, replay memory and gradient steps), of native
-MuJoCo on the same MJCF, their ratio, the loop's first-call compile time, and the
-process's peak memory so far. Timings live here, never in tests.
+MuJoCo on the same MJCF doing the same work (each control period of recorded MJX worlds
+replayed from the state MJX reached, `bench.replay`; `--native hold`: the start pose
+under a PD hold), their ratio, the loop's first-call compile time, and the process's
+peak memory so far. Timings live here, never in tests.
 """
 from __future__ import annotations
 
@@ -60,6 +62,10 @@ def parser() -> argparse.ArgumentParser:
     command.add_number(p, "--processes", int, 1, "N > 1: MJX alone on 1 process x 1 device, "
                        "1 process x N devices and N processes x 1 device (jax.distributed "
                        "on localhost), side by side", positive=True, maximum=64)
+    p.add_argument("--native", choices=("replay", "hold"), default="replay",
+                   help="native MuJoCo's work: replay (each control period of recorded MJX "
+                        "worlds from the state MJX reached, with its controls and pushes) "
+                        "or hold (the start pose under a PD hold, no push)")
     p.add_argument("--platform", choices=sorted(PLATFORMS), default="auto",
                    help="where MJX runs: auto (what JAX finds), cpu, or gpu (needs a CUDA "
                         "jaxlib); native MuJoCo always runs on the CPU")
@@ -120,6 +126,18 @@ def checked(argv: Sequence[str] | None) -> tuple[argparse.Namespace, list[int]]:
     return args, sizes
 
 
+def native_frames(robot: str, sizes: list[int], log: command.Log) -> dict:
+    """The recorded MJX worlds native replays, as many control steps as the longest
+    size's run (`bench.replay.record`)."""
+    from mjxbal.bench import replay
+
+    t0 = time.perf_counter()
+    frames = replay.record(robot, max(map(control_steps_for, sizes)))
+    log(f"native replays {replay.RECORD_WORLDS} recorded MJX worlds (recorded in "
+        f"{time.perf_counter() - t0:.0f} s)")
+    return frames
+
+
 def run_bench(args: argparse.Namespace, sizes: list[int], n_dev: int, log: command.Log) -> str:
     """Every batch size in turn, a row printed as each finishes; returns the summary."""
     import jax
@@ -127,8 +145,10 @@ def run_bench(args: argparse.Namespace, sizes: list[int], n_dev: int, log: comma
     from mjxbal.bench import native
     from mjxbal.console import progress
 
+    replaying = args.native == "replay" and not args.mjx_only
+    frames = native_frames(args.robots[0], sizes, log) if replaying else None
     print(f"MJX on {n_dev} {jax.devices()[0].platform.upper()} device(s); native MuJoCo on "
-          f"{native.threads()} threads", flush=True)
+          f"{native.threads()} threads ({args.native})", flush=True)
     print(f"{'batch':>6} {'MJX steps/s':>12} {'native steps/s':>15} {'MJX/native':>10} "
           f"{'compile s':>9} {'peak MiB':>9}   (physics steps; robot {args.robot})", flush=True)
     if args.mjx_only:   # one process of `--processes`: MJX alone, figures to --json
@@ -143,7 +163,8 @@ def run_bench(args: argparse.Namespace, sizes: list[int], n_dev: int, log: comma
     try:
         for i, batch in enumerate(sizes):
             t0 = time.perf_counter()
-            r = bench_size(args.robots[0], batch, args.chunk, n_dev, args.repeats)
+            r = bench_size(args.robots[0], batch, args.chunk, n_dev, args.repeats,
+                           frames=frames)
             rows.append(r)
             print(f"{r['batch']:>6} {r['mjx_physics_steps_per_s']:>12.0f} "
                   f"{r['native_physics_steps_per_s']:>15.0f} {r['ratio_mjx_over_native']:>10.3f} "

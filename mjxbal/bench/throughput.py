@@ -27,12 +27,13 @@ def control_steps_for(batch: int) -> int:
 
 
 def bench_size(robot: str, batch: int, chunk: int, devices: int, repeats: int = 2,
-               native_too: bool = True) -> dict:
+               native_too: bool = True, frames: dict | None = None) -> dict:
     """MJX (the robot's training loop) against native MuJoCo at one batch size
-    (`native_too` False: MJX alone, native's figures 0)."""
+    (`native_too` False: MJX alone, native's figures 0). Native replays `frames`
+    (`bench.replay.record`), or without them holds the start pose (`bench.native`)."""
     import jax
 
-    from mjxbal.bench import native
+    from mjxbal.bench import native, replay
 
     n_control = control_steps_for(batch)
     train, env = robots.part(robot, "bench").training_loop(batch, n_control, chunk, devices)
@@ -54,7 +55,9 @@ def bench_size(robot: str, batch: int, chunk: int, devices: int, repeats: int = 
         t0 = time.perf_counter()
         jax.block_until_ready(compiled(jax.random.PRNGKey(1 + r)))
         mjx_s = min(mjx_s, time.perf_counter() - t0)
-        rate, _ = native.steps_per_second(env.mj_model, batch, n_control, env.n_substeps)
+        rate, _ = (replay.steps_per_second(env.mj_model, frames, batch, n_control,
+                                           env.n_substeps) if frames is not None else
+                   native.steps_per_second(env.mj_model, batch, n_control, env.n_substeps))
         native_rate = max(native_rate, rate)
     mjx_rate = physics / mjx_s
     return {"batch": batch, "control_steps": n_control, "chunk": min(chunk, batch),
@@ -63,7 +66,8 @@ def bench_size(robot: str, batch: int, chunk: int, devices: int, repeats: int = 
             "native_physics_steps_per_s": round(native_rate, 1),
             "ratio_mjx_over_native": round(mjx_rate / native_rate, 4),
             "compile_s": round(compile_s, 2), "peak_rss_mib": round(peak_rss_mib(), 1),
-            "native_threads": native.threads(), "mjx_devices": devices, "repeats": repeats}
+            "native_threads": native.threads(), "native_work": "hold" if frames is None
+            else "replay", "mjx_devices": devices, "repeats": repeats}
 
 
 def _timed_call(compiled, seed: int) -> float:

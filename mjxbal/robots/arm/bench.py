@@ -9,9 +9,19 @@ import jax
 import jax.numpy as jnp
 
 from mjxbal import envs
-from mjxbal.agents import Discretiser
+from mjxbal.agents import Discretiser, qlearning
 from mjxbal.agents.montecarlo import MCConfig
 from mjxbal.loops import mc
+from mjxbal.loops.autoreset import restarting
+
+
+def replayed(env: Any, key: jax.Array, n_control: int, record: Callable[[Any], Any]) -> Any:
+    """`record` of one world's states as the runs step them (fresh episodes where one
+    ended), a run at its start choosing (epsilon-greedy about action 0 at the first
+    episode's epsilon, a decision every control step): the physics native replays."""
+    epsilon = MCConfig().epsilon_scale
+    act = lambda obs, k: qlearning.explore(jnp.int32(0), env.num_actions, k, epsilon)  # noqa: E731
+    return restarting(env, act, lambda k: env.default_task(), key, n_control, record)
 
 
 def training_loop(batch: int, n_control: int, chunk: int, devices: int

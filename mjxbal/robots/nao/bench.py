@@ -12,6 +12,15 @@ from mjxbal import envs
 from mjxbal.agents.dqn import DQNConfig
 from mjxbal.batching import sharded_vmap
 from mjxbal.loops import dqn as dqn_loop
+from mjxbal.loops.autoreset import restarting
+
+
+def replayed(env: Any, key: jax.Array, n_control: int, record: Callable[[Any], Any]) -> Any:
+    """`record` of one world's states as a DQN run steps them (the paper's task, fresh
+    episodes where one ended), random actions choosing (eps0 = 1, as timed here): the
+    physics native replays."""
+    act = lambda obs, k: jax.random.randint(k, (), 0, env.num_actions)  # noqa: E731
+    return restarting(env, act, lambda k: env.default_task(), key, n_control, record)
 
 
 def training_loop(batch: int, n_control: int, chunk: int, devices: int

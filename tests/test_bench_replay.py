@@ -1,0 +1,77 @@
+"""The bench's native side replaying MJX's worlds (`bench.replay`): each control period
+starts from the recorded state, with the recorded controls and forces held, so native
+steps the physics MJX stepped."""
+import mujoco
+import numpy as np
+import pytest
+
+from mjxbal import envs
+from mjxbal.bench import replay
+
+
+@pytest.fixture(scope="module")
+def arm_env():
+    return envs.make("arm")
+
+
+def native_frames(model: mujoco.MjModel, worlds: int, periods: int, n_substeps: int) -> dict:
+    """States before each period of native worlds under random controls and a random
+    force on the last body, in the recording's layout (what MJX's recording holds)."""
+    rng = np.random.default_rng(0)
+    lo, hi = model.actuator_ctrlrange.T
+    frames = {name: [] for name in replay.STATE + replay.HELD}
+    datas = [mujoco.MjData(model) for _ in range(worlds)]
+    for d in datas:
+        d.qpos[:] = model.qpos0 + rng.normal(0.0, 0.05, model.nq)
+    for _ in range(periods + 1):
+        for d in datas:
+            d.ctrl[:] = rng.uniform(lo, hi)
+            d.xfrc_applied[-1, :3] = rng.normal(0.0, 1.0, 3)
+        for name in replay.STATE:
+            frames[name].append([getattr(d, name).copy() for d in datas])
+        for name in replay.HELD:   # held over the period that ends at the next frame
+            frames[name].append([getattr(d, name).copy() for d in datas])
+        for d in datas:
+            mujoco.mj_step(model, d, n_substeps)
+    stacked = {k: np.asarray(v, np.float64) for k, v in frames.items()}
+    for name in replay.HELD:   # the recording holds a period's controls in the next frame
+        stacked[name] = np.concatenate([stacked[name][:1], stacked[name][:-1]])
+    return stacked
+
+
+def test_a_replayed_period_is_the_recorded_one(arm_env):
+    """From recorded state t, native reaches recorded state t + 1 (both native: equal to
+    float64 round-off), so state, controls and forces all reach the worlds."""
+    m, n = arm_env.mj_model, arm_env.n_substeps
+    frames = native_frames(m, 3, 3, n)
+    for t in range(3):
+        np.testing.assert_allclose(replay.reached(m, frames, n, t), frames["qpos"][t + 1],
+                                   rtol=0, atol=1e-12)
+    moved = np.abs(frames["qpos"][1] - frames["qpos"][0]).max()
+    assert moved > 1e-3, "the worlds moved: a replay that set nothing would fail"
+
+
+def test_replay_rates_and_the_recording_length(arm_env):
+    m, n = arm_env.mj_model, arm_env.n_substeps
+    frames = native_frames(m, 2, 2, n)
+    rate, seconds = replay.steps_per_second(m, frames, 5, 2, n, nthread=1)
+    assert rate > 0 and seconds > 0
+    with pytest.raises(ValueError, match="3 control steps asked of a 2-step recording"):
+        replay.steps_per_second(m, frames, 5, 3, n, nthread=1)
+
+
+@pytest.mark.slow  # compiles the arm's recording: ~25 s
+@pytest.mark.timeout(300)
+def test_native_replaying_mjx_reaches_mjx_s_next_state(arm_env):
+    """Physics cross-check: each period native steps from MJX's recorded arm state, with
+    MJX's controls, ends where MJX's float32 step ended (to float32 round-off over a
+    period: far closer than the period moved the arm)."""
+    frames = replay.record("arm", 4, worlds=8)
+    assert frames["qpos"].shape == (5, 8, arm_env.mj_model.nq)
+    m, n = arm_env.mj_model, arm_env.n_substeps
+    for t in range(4):
+        reached = replay.reached(m, frames, n, t)
+        np.testing.assert_allclose(reached, frames["qpos"][t + 1], rtol=0, atol=1e-4)
+        missed = np.median(np.abs(reached - frames["qpos"][t + 1]).max(1))
+        moved = np.median(np.abs(frames["qpos"][t] - frames["qpos"][t + 1]).max(1))
+        assert missed < 0.01 * moved, (t, missed, moved)
