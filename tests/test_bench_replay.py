@@ -75,3 +75,26 @@ def test_native_replaying_mjx_reaches_mjx_s_next_state(arm_env):
         missed = np.median(np.abs(reached - frames["qpos"][t + 1]).max(1))
         moved = np.median(np.abs(frames["qpos"][t] - frames["qpos"][t + 1]).max(1))
         assert missed < 0.01 * moved, (t, missed, moved)
+
+
+@pytest.mark.slow  # compiles the arm's loop and its recording: ~1 min
+@pytest.mark.timeout(400)
+def test_the_bench_times_both_native_sides_in_one_run(tmp_path):
+    """`--native both`: each row has the replay's and the hold's rate, each ratio the
+    MJX rate over that side's."""
+    import json
+    import subprocess
+    import sys
+
+    out = tmp_path / "bench.json"
+    r = subprocess.run([sys.executable, "-m", "mjxbal.bench", "--robot", "arm", "--sizes", "16",
+                        "--native", "both", "--repeats", "1", "--json", str(out)],
+                       capture_output=True, text=True, timeout=380)
+    assert r.returncode == 0, r.stderr[-2000:]
+    (row,) = json.loads(out.read_text())["rows"]
+    assert row["native_work"] == "replay"
+    for side in ("native", "native_hold"):
+        rate = row[f"{side}_physics_steps_per_s"]
+        assert rate > 0
+        assert row[f"ratio_mjx_over_{side}"] == pytest.approx(
+            row["mjx_physics_steps_per_s"] / rate, rel=1e-3)

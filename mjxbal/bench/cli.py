@@ -62,10 +62,11 @@ def parser() -> argparse.ArgumentParser:
     command.add_number(p, "--processes", int, 1, "N > 1: MJX alone on 1 process x 1 device, "
                        "1 process x N devices and N processes x 1 device (jax.distributed "
                        "on localhost), side by side", positive=True, maximum=64)
-    p.add_argument("--native", choices=("replay", "hold"), default="replay",
+    p.add_argument("--native", choices=("replay", "hold", "both"), default="replay",
                    help="native MuJoCo's work: replay (each control period of recorded MJX "
-                        "worlds from the state MJX reached, with its controls and pushes) "
-                        "or hold (the start pose under a PD hold, no push)")
+                        "worlds from the state MJX reached, with its controls and pushes), "
+                        "hold (the start pose under a PD hold, no push), or both in the "
+                        "same turns (the ratio against the hold as a last column)")
     p.add_argument("--platform", choices=sorted(PLATFORMS), default="auto",
                    help="where MJX runs: auto (what JAX finds), cpu, or gpu (needs a CUDA "
                         "jaxlib); native MuJoCo always runs on the CPU")
@@ -145,12 +146,13 @@ def run_bench(args: argparse.Namespace, sizes: list[int], n_dev: int, log: comma
     from mjxbal.bench import native
     from mjxbal.console import progress
 
-    replaying = args.native == "replay" and not args.mjx_only
+    replaying = args.native != "hold" and not args.mjx_only
     frames = native_frames(args.robots[0], sizes, log) if replaying else None
     print(f"MJX on {n_dev} {jax.devices()[0].platform.upper()} device(s); native MuJoCo on "
           f"{native.threads()} threads ({args.native})", flush=True)
     print(f"{'batch':>6} {'MJX steps/s':>12} {'native steps/s':>15} {'MJX/native':>10} "
-          f"{'compile s':>9} {'peak MiB':>9}   (physics steps; robot {args.robot})", flush=True)
+          f"{'compile s':>9} {'peak MiB':>9}" + ("  vs hold" if args.native == "both" else "")
+          + f"   (physics steps; robot {args.robot})", flush=True)
     if args.mjx_only:   # one process of `--processes`: MJX alone, figures to --json
         rows = [bench_size(args.robots[0], b, args.chunk, n_dev, args.repeats, False)
                 for b in sizes]
@@ -164,11 +166,13 @@ def run_bench(args: argparse.Namespace, sizes: list[int], n_dev: int, log: comma
         for i, batch in enumerate(sizes):
             t0 = time.perf_counter()
             r = bench_size(args.robots[0], batch, args.chunk, n_dev, args.repeats,
-                           frames=frames)
+                           frames=frames, hold_too=args.native == "both")
             rows.append(r)
+            hold = r.get("ratio_mjx_over_native_hold")
             print(f"{r['batch']:>6} {r['mjx_physics_steps_per_s']:>12.0f} "
                   f"{r['native_physics_steps_per_s']:>15.0f} {r['ratio_mjx_over_native']:>10.3f} "
-                  f"{r['compile_s']:>9.1f} {r['peak_rss_mib']:>9.0f}", flush=True)
+                  f"{r['compile_s']:>9.1f} {r['peak_rss_mib']:>9.0f}"
+                  + (f" {hold:>8.3f}" if hold is not None else ""), flush=True)
             shown.tick(time.perf_counter() - t0, i)
     finally:
         shown.close()
