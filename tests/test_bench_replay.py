@@ -5,7 +5,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from mjxbal import envs
+from mjxbal import envs, robots
 from mjxbal.bench import replay
 
 
@@ -58,6 +58,32 @@ def test_replay_rates_and_the_recording_length(arm_env):
     assert rate > 0 and seconds > 0
     with pytest.raises(ValueError, match="3 control steps asked of a 2-step recording"):
         replay.steps_per_second(m, frames, 5, 3, n, nthread=1)
+
+
+BENCH_ROBOTS = [r for r in robots.names() if robots.get(r).has_bench]
+
+
+@pytest.mark.parametrize("robot", BENCH_ROBOTS)
+def test_every_robot_bench_has_what_native_replays(robot):
+    """The bench records each robot's `replayed` before its first size: a bench robot
+    without one would fail `python -m mjxbal.bench --robot R`."""
+    assert callable(getattr(robots.part(robot, "bench"), "replayed", None)), robot
+
+
+@pytest.mark.slow  # traces each robot's env step: ~30 s in all
+@pytest.mark.parametrize("robot", BENCH_ROBOTS)
+def test_every_robot_bench_records_what_native_replays(robot):
+    """Each bench robot's `replayed` traces (nothing compiled) to one frame per control
+    step with every field the replay sets."""
+    import jax
+
+    part = robots.part(robot, "bench")
+    _, env = part.training_loop(2, 2, 2, 1)
+    frames = jax.eval_shape(lambda k: part.replayed(env, k, 2, replay.frame),
+                            jax.random.PRNGKey(0))
+    assert set(frames) == set(replay.STATE + replay.HELD)
+    assert frames["qpos"].shape == (2, env.mj_model.nq)
+    assert frames["ctrl"].shape == (2, env.mj_model.nu)
 
 
 @pytest.mark.slow  # compiles the arm's recording: ~25 s

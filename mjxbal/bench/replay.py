@@ -27,7 +27,8 @@ STATE = ("qpos", "qvel", "act", "mocap_pos", "mocap_quat")   # at each period's 
 HELD = ("ctrl", "xfrc_applied")                                # as MJX set them last
 
 
-def _frame(state) -> dict:
+def frame(state) -> dict:
+    """What the replay sets from one recorded state (`STATE` and `HELD`)."""
     d = state.data
     return {name: getattr(d, name) for name in STATE + HELD}
 
@@ -42,7 +43,7 @@ def record(robot: str, n_control: int, worlds: int = RECORD_WORLDS, seed: int = 
     _, env = part.training_loop(worlds, n_control + 1, worlds, 1)
 
     def frames(key):
-        return part.replayed(env, key, n_control + 1, _frame)
+        return part.replayed(env, key, n_control + 1, frame)
 
     keys = jax.random.split(jax.random.PRNGKey(seed), worlds)
     out = jax.jit(jax.vmap(frames, out_axes=1))(keys)
