@@ -14,6 +14,7 @@ engines cannot grow into another trajectory.
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -27,7 +28,7 @@ STATE = ("qpos", "qvel", "act", "mocap_pos", "mocap_quat")   # at each period's 
 HELD = ("ctrl", "xfrc_applied")                                # as MJX set them last
 
 
-def frame(state) -> dict:
+def frame(state: Any) -> dict:
     """What the replay sets from one recorded state (`STATE` and `HELD`)."""
     d = state.data
     return {name: getattr(d, name) for name in STATE + HELD}

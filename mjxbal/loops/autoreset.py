@@ -34,7 +34,6 @@ def auto_reset(env: Env[TaskT], state: State, key: jax.Array, task: TaskT,
     return tree_where(ended, fresh, state), task
 
 
-
 def restarting(env: Env[TaskT], act: Callable[[jax.Array, jax.Array], jax.Array],
                next_task: Callable[[jax.Array], TaskT], key: jax.Array, num_steps: int,
                record: Callable[[State], Any]) -> Any:
