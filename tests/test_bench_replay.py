@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from mjxbal import envs, robots
-from mjxbal.bench import replay
+from mjxbal.bench import profile, replay
 
 
 @pytest.fixture(scope="module")
@@ -60,6 +60,36 @@ def test_replay_rates_and_the_recording_length(arm_env):
         replay.steps_per_second(m, frames, 5, 3, n, nthread=1)
 
 
+def test_the_native_profile_steps_each_recorded_period(arm_env):
+    """`bench --profile`'s native side sets each recorded world's every period before
+    it steps it (the state at the period's start, the controls held over it)."""
+    m, n = arm_env.mj_model, arm_env.n_substeps
+    frames = native_frames(m, 2, 3, n)
+    data = mujoco.MjData(m)
+    seen = [(data.qpos.copy(), data.ctrl.copy()) for _ in profile._periods(m, data, frames, 3)]
+    assert len(seen) == 2 * 3
+    for k, (qpos, ctrl) in enumerate(seen):
+        w, t = divmod(k, 3)
+        np.testing.assert_array_equal(qpos, frames["qpos"][t, w])
+        np.testing.assert_array_equal(ctrl, frames["ctrl"][t + 1, w])
+    found = profile.native_stages(m, 3, n, frames)
+    assert set(found) == set(profile.STAGES) | {"step", "step_timed"}
+    assert all(v > 0 for v in found.values()), found
+
+
+def test_the_mjx_profile_batch_is_the_recorded_worlds(arm_env):
+    """`bench --profile`'s MJX side: world i at period i mod T of recorded world i mod W."""
+    frames = native_frames(arm_env.mj_model, 2, 3, arm_env.n_substeps)
+    d = profile.recorded_batch(arm_env, frames, 5)
+    for i in range(5):
+        t, w = i % 3, i % 2
+        np.testing.assert_allclose(np.asarray(d.qpos[i]), frames["qpos"][t, w], rtol=1e-6)
+        np.testing.assert_allclose(np.asarray(d.qvel[i]), frames["qvel"][t, w], rtol=1e-6)
+        np.testing.assert_allclose(np.asarray(d.ctrl[i]), frames["ctrl"][t + 1, w], rtol=1e-6)
+        np.testing.assert_allclose(np.asarray(d.xfrc_applied[i]), frames["xfrc_applied"][t + 1, w],
+                                   rtol=1e-6)
+
+
 BENCH_ROBOTS = [r for r in robots.names() if robots.get(r).has_bench]
 
 
@@ -86,13 +116,19 @@ def test_every_robot_bench_records_what_native_replays(robot):
     assert frames["ctrl"].shape == (2, env.mj_model.nu)
 
 
+@pytest.fixture(scope="module")
+def arm_recording():
+    """Four control steps of eight of the arm bench's MJX worlds (compiled once)."""
+    return replay.record("arm", 4, worlds=8)
+
+
 @pytest.mark.slow  # compiles the arm's recording: ~25 s
 @pytest.mark.timeout(300)
-def test_native_replaying_mjx_reaches_mjx_s_next_state(arm_env):
+def test_native_replaying_mjx_reaches_mjx_s_next_state(arm_env, arm_recording):
     """Physics cross-check: each period native steps from MJX's recorded arm state, with
     MJX's controls, ends where MJX's float32 step ended (to float32 round-off over a
     period: far closer than the period moved the arm)."""
-    frames = replay.record("arm", 4, worlds=8)
+    frames = arm_recording
     assert frames["qpos"].shape == (5, 8, arm_env.mj_model.nq)
     m, n = arm_env.mj_model, arm_env.n_substeps
     for t in range(4):
@@ -101,6 +137,16 @@ def test_native_replaying_mjx_reaches_mjx_s_next_state(arm_env):
         missed = np.median(np.abs(reached - frames["qpos"][t + 1]).max(1))
         moved = np.median(np.abs(frames["qpos"][t] - frames["qpos"][t + 1]).max(1))
         assert missed < 0.01 * moved, (t, missed, moved)
+
+
+@pytest.mark.slow  # compiles each stage: ~30 s
+@pytest.mark.timeout(300)
+def test_the_profile_times_every_stage_on_the_recorded_worlds(arm_env, arm_recording):
+    found = profile.profile("arm", arm_env, 8, 4, arm_recording)
+    assert found["worlds"] == "recorded" and "recorded worlds" in found["table"]
+    stages = set(profile.STAGES) | {"step"}
+    assert stages <= set(found["mjx_us"]) and stages <= set(found["native_us"])
+    assert all(found["mjx_us"][k] > 0 and found["native_us"][k] > 0 for k in stages), found
 
 
 @pytest.mark.slow  # compiles the arm's loop and its recording: ~1 min

@@ -240,7 +240,8 @@ def test_xla_flags_xla_refuses_are_one_line_and_exit_2(tmp_path):
 @pytest.mark.parametrize("args", [["--sizes", "0"], ["--sizes", "x"], ["--robot", "nosuchbot"],
                                   ["--platform", "tpu"], ["--native", "replayed"],
                                   ["--first-step", "--sizes", "8,16"],
-                                  ["--first-step", "--profile"]])
+                                  ["--first-step", "--profile"],
+                                  ["--profile", "--native", "both"]])
 def test_bench_bad_input_is_one_line_and_exit_2(args):
     r = subprocess.run([sys.executable, "-m", "mjxbal.bench", *args], capture_output=True,
                        text=True, timeout=60)

@@ -48,7 +48,8 @@ def parser() -> argparse.ArgumentParser:
                        maximum=MAX_BATCH, many=True)
     p.add_argument("--profile", action="store_true",
                    help="time each stage of one physics step, MJX against native MuJoCo's "
-                        "own timers (--robot may list several, comma-separated)")
+                        "own timers, both on the recorded worlds (standing ones with --native hold; "
+                        "--robot may list several, comma-separated)")
     p.add_argument("--first-step", action="store_true",
                    help="a fresh interpreter's time to its first vmapped step, plain "
                         "jax.jit(jax.vmap) against mjxbal.loops.jit_vmap, one cold run and "
@@ -102,6 +103,8 @@ def checked(argv: Sequence[str] | None) -> tuple[argparse.Namespace, list[int]]:
     command.check_stack()
     p = parser()
     args = p.parse_args(argv)
+    if args.profile and args.native == "both":
+        raise command.UsageError("--native both: not with --profile (replay or hold)")
     if args.first_step and (args.profile or args.processes > 1):
         raise command.UsageError("--first-step: not with --profile or --processes")
     if args.first_step and args.sizes and len(args.sizes) != 1:
@@ -206,9 +209,10 @@ def run_profile(args: argparse.Namespace, sizes: list[int], n_dev: int, log: com
     found = []
     for robot in args.robots:
         _, env = robots.part(robot, "bench").training_loop(sizes[0], 1, args.chunk, 1)
+        frames = native_frames(robot, sizes, log) if args.native == "replay" else None
         for batch in sizes:
             log(f"profiling {robot} at {batch} worlds (compiling each stage) ...")
-            found.append(profile.profile(robot, env, batch, control_steps_for(batch)))
+            found.append(profile.profile(robot, env, batch, control_steps_for(batch), frames))
             print(found[-1]["table"] + "\n", flush=True)
     if args.json:
         from mjxbal.files import write_json

@@ -1,25 +1,30 @@
 """`python -m mjxbal.bench --profile`: where one physics step's time goes, stage by stage.
 
-MJX: each stage of `mjxbal.physics.step` compiled and timed alone, vmapped over the same
-batch of standing worlds on one CPU device, fed the state the stages before it produce
-(so the collision stage sees the stance's contacts, the solver their rows). Native
-MuJoCo: its own per-stage timers (`mjData.timer`, read through a `mjcb_time` callback)
-on one world on one thread, standing under the same PD hold as the speed bench. Both
-in microseconds per world-step, one device against one thread: the ratio per stage is what the
-stage costs MJX against MuJoCo."""
+MJX: each stage of `mjxbal.physics.step` compiled and timed alone, vmapped over one
+batch of worlds on one CPU device, fed the state the stages before it produce (so the
+collision stage sees the worlds' contacts, the solver their rows). Native MuJoCo: its own
+per-stage timers (`mjData.timer`, read through a `mjcb_time` callback) on one world on
+one thread. Both sides work on the same worlds: by default the bench's recorded MJX
+worlds (`bench.replay`: pushed, walking or falling under the robot's own controllers;
+native replays each recorded control period, MJX takes one recorded period per world),
+or with `--native hold` standing worlds (MJX settled under action 0, native under the
+speed bench's PD hold). Both in microseconds per world-step, one device against one
+thread: the ratio per stage is what the stage costs MJX against MuJoCo."""
 from __future__ import annotations
 
 import time
 from typing import Any, Callable
 
 import jax
+import jax.numpy as jnp
 import mujoco
+import numpy as np
 from mujoco.mjx._src import collision_driver, constraint, sensor, smooth
 from mujoco.mjx._src import forward as fwd
 from mujoco.mjx._src.types import IntegratorType
 
 from mjxbal import physics
-from mjxbal.bench import ops
+from mjxbal.bench import ops, replay
 from mjxbal.envs.contract import Env
 
 Stage = Callable[[Any, Any], Any]
@@ -86,18 +91,36 @@ def standing_batch(env: Env, batch: int, settle_steps: int = 10) -> Any:
     return jax.jit(jax.vmap(settle))(keys)
 
 
+def recorded_batch(env: Env, frames: dict, batch: int) -> Any:
+    """`batch` worlds at recorded states (`bench.replay.record`; world i at control period
+    i mod T of recorded episode i mod W, with the controls and forces MJX held over that
+    period), as batched mjx Data: the bench's own work rather than a stance."""
+    d = standing_batch(env, batch, settle_steps=0)
+    i = np.arange(batch)
+    t, w = i % (frames["qpos"].shape[0] - 1), i % frames["qpos"].shape[1]
+    fields = {}
+    for name in replay.STATE + replay.HELD:
+        if frames[name].size:
+            now = getattr(d, name)
+            rows = frames[name][t + 1 if name in replay.HELD else t, w]
+            fields[name] = jnp.asarray(rows.reshape(now.shape), now.dtype)
+    return d.replace(**fields)
+
+
 def _traced(m, stage: Stage, d):
     """`stage(m, d)` traced as the step traces it (`physics.tracing`)."""
     with physics.tracing(m):
         return stage(m, d)
 
 
-def mjx_stages(env: Env, batch: int,
-               repeats: int = 5) -> tuple[dict[str, float], list[dict[str, Any]]]:
+def mjx_stages(env: Env, batch: int, repeats: int = 5, frames: dict | None = None
+               ) -> tuple[dict[str, float], list[dict[str, Any]]]:
     """Microseconds per world-step of each MJX stage (and the whole step, "step"),
-    vmapped over `batch` worlds on the default device, each compiled and timed alone;
-    and the whole step's heaviest XLA ops (`bench.ops.heaviest`)."""
-    m, d = env.model, standing_batch(env, batch)
+    vmapped over `batch` worlds on the default device (recorded ones with `frames`, else
+    standing), each compiled and timed alone; and the whole step's heaviest XLA ops
+    (`bench.ops.heaviest`)."""
+    m = env.model
+    d = standing_batch(env, batch) if frames is None else recorded_batch(env, frames, batch)
     out = {}
     for name, (stage, _) in STAGES.items():
         run = jax.jit(jax.vmap(lambda d, stage=stage: _traced(m, stage, d)))
@@ -122,32 +145,53 @@ def _env_step(env: Env, batch: int, repeats: int) -> float:
     return _best_time(lambda: run(states), repeats) / (batch * env.n_substeps) * 1e6
 
 
-def native_stages(model: mujoco.MjModel, n_control: int, n_substeps: int) -> dict[str, float]:
-    """Microseconds per step of each stage by MuJoCo's own timers, one world, one
-    thread, under the speed bench's PD hold; "step" is the step timed without the
-    timers' callback (which costs a few microseconds per step itself), "step_timed" the
-    step by the same timers as the stages (the stages nest inside it)."""
-    from mjxbal.bench.native import pd_hold
+def _periods(model: mujoco.MjModel, data: mujoco.MjData, frames: dict | None,
+             n_control: int) -> Any:
+    """Sets `data` up for each control period in turn (a generator): from the reset
+    pose under the speed bench's PD hold, or with `frames` every recorded episode's
+    periods, each from the state MJX reached, with the controls and forces MJX held."""
+    mujoco.mj_resetData(model, data)   # (it also clears the timers)
+    if frames is None:
+        from mjxbal.bench.native import pd_hold
 
-    data = mujoco.MjData(model)
-    hold = pd_hold(model)
-
-    def run() -> float:
-        mujoco.mj_resetData(model, data)
-        t0 = time.perf_counter()
+        hold = pd_hold(model)
         for _ in range(n_control):
             data.ctrl[:] = hold(data.qpos[None], data.qvel[None])[0]
-            mujoco.mj_step(model, data, nstep=n_substeps)
-        return time.perf_counter() - t0
+            yield
+        return
+    for w in range(frames["qpos"].shape[1]):
+        for t in range(n_control):
+            for name in replay.STATE + replay.HELD:
+                if frames[name].size:
+                    now = getattr(data, name)
+                    now[:] = frames[name][t + 1 if name in replay.HELD else t, w].reshape(now.shape)
+            yield
 
-    plain = run()
+
+def native_stages(model: mujoco.MjModel, n_control: int, n_substeps: int,
+                  frames: dict | None = None) -> dict[str, float]:
+    """Microseconds per step of each stage by MuJoCo's own timers, one world, one
+    thread, over `_periods`; "step" is the stepping timed without the timers' callback
+    (which costs a few microseconds per step itself), "step_timed" the step by the same
+    timers as the stages (the stages nest inside it)."""
+    data = mujoco.MjData(model)
+
+    def run() -> tuple[float, int]:
+        seconds, steps = 0.0, 0
+        for _ in _periods(model, data, frames, n_control):
+            t0 = time.perf_counter()
+            mujoco.mj_step(model, data, nstep=n_substeps)
+            seconds += time.perf_counter() - t0
+            steps += n_substeps
+        return seconds, steps
+
+    plain, steps = run()
     old = mujoco.get_mjcb_time()
     mujoco.set_mjcb_time(time.perf_counter)
     try:
         run()
     finally:
         mujoco.set_mjcb_time(old)
-    steps = n_control * n_substeps
     timer = lambda n: data.timer[int(getattr(mujoco.mjtTimer, "mjTIMER_" + n))].duration  # noqa: E731
     out = {name: sum(timer(t) for t in timers) / steps * 1e6
            for name, (_, timers) in STAGES.items()}
@@ -156,10 +200,11 @@ def native_stages(model: mujoco.MjModel, n_control: int, n_substeps: int) -> dic
     return out
 
 
-def table(robot: str, batch: int, mjx: dict[str, float], native: dict[str, float]) -> str:
+def table(robot: str, batch: int, mjx: dict[str, float], native: dict[str, float],
+          worlds: str = "standing") -> str:
     """The profile as printed: per stage MJX and native µs per world-step, their ratio
     and the stage's share of the MJX step."""
-    lines = [f"{robot}: one physics step by stage, µs per world-step "
+    lines = [f"{robot}: one physics step by stage, µs per world-step, {worlds} worlds "
              f"(MJX: one CPU device, vmapped over {batch} worlds; native: one world on one "
              "thread, its own timers)",
              f"{'stage':<34}{'MJX':>9}{'native':>9}{'MJX/native':>11}{'MJX share':>10}"]
@@ -175,14 +220,18 @@ def table(robot: str, batch: int, mjx: dict[str, float], native: dict[str, float
     return "\n".join(lines)
 
 
-def profile(robot: str, env: Env, batch: int, n_control: int) -> dict[str, Any]:
-    """Both profiles of `robot`'s env at `batch`, as a JSON-ready dict with the tables:
-    the stages beside native MuJoCo's, then the MJX step's heaviest XLA ops."""
-    mjx, heavy = mjx_stages(env, batch)
-    native = native_stages(env.mj_model, n_control, env.n_substeps)
+def profile(robot: str, env: Env, batch: int, n_control: int,
+            frames: dict | None = None) -> dict[str, Any]:
+    """Both profiles of `robot`'s env at `batch` (on the recorded worlds `frames`, else
+    standing), as a JSON-ready dict with the tables: the stages beside native MuJoCo's,
+    then the MJX step's heaviest XLA ops."""
+    mjx, heavy = mjx_stages(env, batch, frames=frames)
+    native = native_stages(env.mj_model, n_control, env.n_substeps, frames)
     ops_title = (f"{robot}: the whole MJX step's heaviest XLA ops, µs per world-step "
                  f"({batch} worlds, one CPU device; a loop counts its body's ops too)")
-    return {"robot": robot, "batch": batch, "mjx_us": {k: round(v, 3) for k, v in mjx.items()},
+    worlds = "standing" if frames is None else "recorded"
+    return {"robot": robot, "batch": batch, "worlds": worlds,
+            "mjx_us": {k: round(v, 3) for k, v in mjx.items()},
             "native_us": {k: round(v, 3) for k, v in native.items()},
             "heaviest_ops": [{**r, "us": round(r["us"], 3)} for r in heavy],
-            "table": table(robot, batch, mjx, native) + "\n\n" + ops.table(ops_title, heavy)}
+            "table": table(robot, batch, mjx, native, worlds) + "\n\n" + ops.table(ops_title, heavy)}
