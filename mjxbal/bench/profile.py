@@ -98,12 +98,8 @@ def recorded_batch(env: Env, frames: dict, batch: int) -> Any:
     d = standing_batch(env, batch, settle_steps=0)
     i = np.arange(batch)
     t, w = i % (frames["qpos"].shape[0] - 1), i % frames["qpos"].shape[1]
-    fields = {}
-    for name in replay.STATE + replay.HELD:
-        if frames[name].size:
-            now = getattr(d, name)
-            rows = frames[name][t + 1 if name in replay.HELD else t, w]
-            fields[name] = jnp.asarray(rows.reshape(now.shape), now.dtype)
+    fields = {name: jnp.asarray(value.reshape(getattr(d, name).shape), getattr(d, name).dtype)
+              for name, value in replay.period(frames, t, w).items()}
     return d.replace(**fields)
 
 
@@ -161,10 +157,9 @@ def _periods(model: mujoco.MjModel, data: mujoco.MjData, frames: dict | None,
         return
     for w in range(frames["qpos"].shape[1]):
         for t in range(n_control):
-            for name in replay.STATE + replay.HELD:
-                if frames[name].size:
-                    now = getattr(data, name)
-                    now[:] = frames[name][t + 1 if name in replay.HELD else t, w].reshape(now.shape)
+            for name, value in replay.period(frames, t, w).items():
+                now = getattr(data, name)
+                now[:] = value.reshape(now.shape)
             yield
 
 

@@ -51,13 +51,21 @@ def record(robot: str, n_control: int, worlds: int = RECORD_WORLDS, seed: int = 
     return {k: np.asarray(v, np.float64) for k, v in out.items()}
 
 
+def period(frames: dict, t: Any, rows: Any) -> dict:
+    """What the replay sets for recorded period `t` of recorded episodes `rows` (indices,
+    or index arrays paired element by element): the state at the period's start
+    (`STATE`) and the controls and forces MJX held over it (`HELD`, from frame t + 1);
+    fields the model lacks (no mocap bodies) left out."""
+    return {name: frames[name][t + 1 if name in HELD else t, rows]
+            for name in STATE + HELD if frames[name].size}
+
+
 def _set_period(b: mjbatch.Batch, frames: dict, t: int, rows: np.ndarray) -> None:
     """Every world at recorded state `t` (world i from recorded episode `rows[i]`), with
     the controls and applied forces MJX held at the end of that period."""
-    for name in STATE + HELD:
-        if frames[name].size:
-            view = b.bind(name)
-            view[:] = frames[name][t + 1 if name in HELD else t][rows].reshape(view.shape)
+    for name, value in period(frames, t, rows).items():
+        view = b.bind(name)
+        view[:] = value.reshape(view.shape)
 
 
 def steps_per_second(model: mujoco.MjModel, frames: dict, nsim: int, n_control: int,
