@@ -27,9 +27,7 @@ def native_frames(model: mujoco.MjModel, worlds: int, periods: int, n_substeps: 
         for d in datas:
             d.ctrl[:] = rng.uniform(lo, hi)
             d.xfrc_applied[-1, :3] = rng.normal(0.0, 1.0, 3)
-        for name in replay.STATE:
-            frames[name].append([getattr(d, name).copy() for d in datas])
-        for name in replay.HELD:   # held over the period that ends at the next frame
+        for name in replay.STATE + replay.HELD:   # (HELD: over the period now starting)
             frames[name].append([getattr(d, name).copy() for d in datas])
         for d in datas:
             mujoco.mj_step(model, d, n_substeps)

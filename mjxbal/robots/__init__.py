@@ -6,8 +6,9 @@ load by name when they need them:
 - `sweep.py`: `make_spec(settings) -> runner.sweep.SweepSpec` (for `python -m mjxbal.sweep`);
 - `study.py`: `run(settings, runner) -> result` and `report.py`: `write(result, out_dir,
   timings) -> payload`, `summary(payload) -> str` (for `python -m mjxbal.experiments`);
-- `bench.py`: `training_loop(batch, n_control, chunk, devices) -> (fn(key), env)` (for
-  `python -m mjxbal.bench`).
+- `bench.py`: `training_loop(batch, n_control, chunk, devices) -> (fn(key), env)` and
+  `replayed(env, key, n_control, record) -> frames` (the states native MuJoCo replays),
+  for `python -m mjxbal.bench` (`robots.episode_bench` builds both from one episode).
 
 Importing this package, or a robot's `RobotInfo`, does not import JAX. Code of your own
 adds a robot of its own package with `mjxbal.registry.register(Robot(...))`
