@@ -117,7 +117,7 @@ def mjx_stages(env: Env, batch: int, repeats: int = 5, frames: dict | None = Non
     (`bench.ops.heaviest`)."""
     m = env.model
     d = standing_batch(env, batch) if frames is None else recorded_batch(env, frames, batch)
-    out = {}
+    out = {"env step / substeps": _env_step(env, d, repeats)}
     for name, (stage, _) in STAGES.items():
         run = jax.jit(jax.vmap(lambda d, stage=stage: _traced(m, stage, d)))
         nxt = jax.block_until_ready(run(d))
@@ -126,16 +126,17 @@ def mjx_stages(env: Env, batch: int, repeats: int = 5, frames: dict | None = Non
     whole = jax.jit(jax.vmap(lambda d: physics.step(m, d))).lower(d).compile()
     jax.block_until_ready(whole(d))
     out["step"] = _best_time(lambda: whole(d), repeats) / batch * 1e6
-    out["env step / substeps"] = _env_step(env, batch, repeats)
     return out, ops.heaviest(whole, (d,), per=batch)
 
 
-def _env_step(env: Env, batch: int, repeats: int) -> float:
+def _env_step(env: Env, d: Any, repeats: int) -> float:
     """Microseconds per physics step of the env's whole control step (its substeps,
-    push, controller, features and reward), vmapped over `batch` worlds."""
+    push, controller, features and reward) from the batch of worlds `d` the stages start
+    from (the env's own state beside the physics as at its reset), action 0."""
     task = env.default_task()
+    batch = d.qpos.shape[0]
     keys = jax.random.split(jax.random.PRNGKey(0), batch)
-    states = jax.jit(jax.vmap(lambda k: env.reset(k, task)))(keys)
+    states = jax.jit(jax.vmap(lambda k: env.reset(k, task)))(keys).replace(data=d)
     run = jax.jit(jax.vmap(lambda s: env.step(s, 0, task)))
     jax.block_until_ready(run(states))
     return _best_time(lambda: run(states), repeats) / (batch * env.n_substeps) * 1e6
