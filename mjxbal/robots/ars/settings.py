@@ -27,6 +27,10 @@ UPDATES = ("average", "sequential")
 class ArsSweepSettings(GridSettings):
     """What to sweep and how hard to train (see docs/sweep.md)."""
 
+    # 128, not the grid's 256: the default sweep steps faster (docs/speed.md, the levers
+    # table), and a world's arithmetic is the same bits at any chunk
+    chunk: int = flag(128, "rows per vmapped chunk on each device", positive=True,
+                      maximum=65536)
     episodes: int = flag(4, "training episodes per env (shared) or per push cell (per-push)",
                          positive=True, maximum=EPISODES_MAX)
     envs: int = flag(256, "envs learning in parallel (shared protocol)", positive=True,
