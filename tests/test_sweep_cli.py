@@ -249,6 +249,19 @@ def test_bench_bad_input_is_one_line_and_exit_2(args):
     assert len([ln for ln in r.stderr.splitlines() if ln.strip()]) == 1
 
 
+def test_the_bench_chunk_defaults_to_the_robots_sweep_chunk():
+    """The bench times a robot's loop at the chunk its sweep steps at, unless told."""
+    from mjxbal import robots
+    from mjxbal.bench import cli
+
+    for robot in ("ars", "hoap2", "arm"):
+        args, _ = cli.checked(["--robot", robot])
+        sweep = robots.get(robot).sweep_settings
+        assert args.chunk == (sweep().chunk if sweep else cli.FALLBACK_CHUNK), robot
+    assert cli.checked(["--robot", "ars"])[0].chunk != cli.checked(["--robot", "arm"])[0].chunk
+    assert cli.checked(["--robot", "ars", "--chunk", "32"])[0].chunk == 32
+
+
 def test_bench_gpu_without_a_gpu_jaxlib_is_one_line_and_exit_2():
     import jax
     if jax.default_backend() != "cpu":

@@ -20,6 +20,7 @@ from mjxbal.bench.throughput import bench_size, control_steps_for
 
 PROG = "python -m mjxbal.bench"
 MAX_BATCH = 1 << 20   # worlds in one batch
+FALLBACK_CHUNK = 256    # the bench's chunk for a robot with no sweep (the grid's default)
 WORLD_BYTES = 256 << 10  # one world's physics data, its copies and the learner's share, generously
 PLATFORMS = {"auto": None, "cpu": "cpu", "gpu": "cuda"}   # --platform -> jax_platforms
 
@@ -54,8 +55,9 @@ def parser() -> argparse.ArgumentParser:
                    help="a fresh interpreter's time to its first vmapped step, plain "
                         "jax.jit(jax.vmap) against mjxbal.loops.jit_vmap, one cold run and "
                         "--repeats warm ones each (--sizes: one batch, default 32)")
-    command.add_number(p, "--chunk", int, 256, "envs per vmapped chunk on each device",
-                       positive=True, maximum=MAX_BATCH)
+    command.add_number(p, "--chunk", int, 0, "envs per vmapped chunk on each device (0: "
+                       f"the robot's sweep default, {FALLBACK_CHUNK} for a robot with no sweep)",
+                       minimum=0, maximum=MAX_BATCH)
     command.add_number(p, "--devices", int, 0, "JAX devices for MJX (0: all; on a CPU, one "
                        "per core)", minimum=0, maximum=settings.DEVICES_MAX)
     command.add_number(p, "--repeats", int, 2, "timed runs per engine, taken in turns; the "
@@ -77,6 +79,13 @@ def parser() -> argparse.ArgumentParser:
     command.add_console_flags(p)
     command.add_cluster_flags(p)
     return p
+
+
+def sweep_chunk(robot: str) -> int:
+    """The chunk `robot`'s sweep runs at by default, so that the bench times the loop as
+    the sweep steps it; `FALLBACK_CHUNK` for a robot with no sweep."""
+    sweep = robots.get(robot).sweep_settings
+    return sweep().chunk if sweep else FALLBACK_CHUNK
 
 
 def use_platform(platform: str) -> None:
@@ -117,6 +126,7 @@ def checked(argv: Sequence[str] | None) -> tuple[argparse.Namespace, list[int]]:
             raise command.UsageError(robots.unknown(robot))
     if len(args.robots) != 1 and not args.profile:
         raise command.UsageError("--robot: one robot, unless --profile")
+    args.chunk = args.chunk or sweep_chunk(args.robots[0])
     command.cluster_from(args)
     use_platform(args.platform)
     for problem in (settings.device_problem(args.devices),
@@ -151,7 +161,8 @@ def run_bench(args: argparse.Namespace, sizes: list[int], n_dev: int, log: comma
 
     replaying = args.native != "hold" and not args.mjx_only
     frames = native_frames(args.robots[0], sizes, log) if replaying else None
-    print(f"MJX on {n_dev} {jax.devices()[0].platform.upper()} device(s); native MuJoCo on "
+    print(f"MJX on {n_dev} {jax.devices()[0].platform.upper()} device(s), chunk {args.chunk}; "
+          "native MuJoCo on "
           f"{native.threads()} threads ({args.native})", flush=True)
     print(f"{'batch':>6} {'MJX steps/s':>12} {'native steps/s':>15} {'MJX/native':>10} "
           f"{'compile s':>9} {'peak MiB':>9}" + ("  vs hold" if args.native == "both" else "")
