@@ -99,6 +99,12 @@ def devices_flag(help: str = "JAX devices to spread the runs over") -> Any:
     return flag(0, f"{help} (0: all; on a CPU, one per core)", minimum=0, maximum=DEVICES_MAX)
 
 
+def chunk_flag(default: int) -> Any:
+    """The chunk's flag: rows per vmapped chunk on each device, 1 to 65536 (a robot's
+    sweep picks its own default; a world's arithmetic is the same bits at any chunk)."""
+    return flag(default, "rows per vmapped chunk on each device", positive=True, maximum=65536)
+
+
 def host_memory_bytes() -> int:
     """Physical memory of this host."""
     try:
@@ -143,7 +149,7 @@ class GridSettings:
     max_impulse: float = flag(50.0, "largest impulse tried, N·s", positive=True,
                              maximum=IMPULSE_MAX)
     seed: int = seed_flag("random seed: the same seed gives the same table")
-    chunk: int = flag(256, "rows per vmapped chunk on each device", positive=True, maximum=65536)
+    chunk: int = chunk_flag(256)
     devices: int = devices_flag("JAX devices to spread the work over")
 
     BYTES_PER_CELL = 512  # host copies of a cell's push, key and outcomes, generously

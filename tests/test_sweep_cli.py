@@ -253,11 +253,12 @@ def test_the_bench_chunk_defaults_to_the_robots_sweep_chunk():
     """The bench times a robot's loop at the chunk its sweep steps at, unless told."""
     from mjxbal import robots
     from mjxbal.bench import cli
+    from mjxbal.settings import GridSettings
 
     for robot in ("ars", "hoap2", "arm"):
         args, _ = cli.checked(["--robot", robot])
         sweep = robots.get(robot).sweep_settings
-        assert args.chunk == (sweep().chunk if sweep else cli.FALLBACK_CHUNK), robot
+        assert args.chunk == (sweep or GridSettings)().chunk, robot
     assert cli.checked(["--robot", "ars"])[0].chunk != cli.checked(["--robot", "arm"])[0].chunk
     assert cli.checked(["--robot", "ars", "--chunk", "32"])[0].chunk == 32
 

@@ -20,7 +20,6 @@ from mjxbal.bench.throughput import bench_size, control_steps_for
 
 PROG = "python -m mjxbal.bench"
 MAX_BATCH = 1 << 20   # worlds in one batch
-FALLBACK_CHUNK = 256    # the bench's chunk for a robot with no sweep (the grid's default)
 WORLD_BYTES = 256 << 10  # one world's physics data, its copies and the learner's share, generously
 PLATFORMS = {"auto": None, "cpu": "cpu", "gpu": "cuda"}   # --platform -> jax_platforms
 
@@ -56,7 +55,8 @@ def parser() -> argparse.ArgumentParser:
                         "jax.jit(jax.vmap) against mjxbal.loops.jit_vmap, one cold run and "
                         "--repeats warm ones each (--sizes: one batch, default 32)")
     command.add_number(p, "--chunk", int, 0, "envs per vmapped chunk on each device (0: "
-                       f"the robot's sweep default, {FALLBACK_CHUNK} for a robot with no sweep)",
+                       f"the robot's sweep default, {settings.GridSettings.chunk} for a robot with no "
+                       "sweep)",
                        minimum=0, maximum=MAX_BATCH)
     command.add_number(p, "--devices", int, 0, "JAX devices for MJX (0: all; on a CPU, one "
                        "per core)", minimum=0, maximum=settings.DEVICES_MAX)
@@ -83,9 +83,9 @@ def parser() -> argparse.ArgumentParser:
 
 def sweep_chunk(robot: str) -> int:
     """The chunk `robot`'s sweep runs at by default, so that the bench times the loop as
-    the sweep steps it; `FALLBACK_CHUNK` for a robot with no sweep."""
+    the sweep steps it; the grid's default for a robot with no sweep."""
     sweep = robots.get(robot).sweep_settings
-    return sweep().chunk if sweep else FALLBACK_CHUNK
+    return (sweep or settings.GridSettings)().chunk
 
 
 def use_platform(platform: str) -> None:

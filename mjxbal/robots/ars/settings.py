@@ -10,6 +10,7 @@ from mjxbal.settings import (
     RUNS_MAX,
     SEED_MAX,
     GridSettings,
+    chunk_flag,
     device_problem,
     devices_flag,
     flag,
@@ -29,8 +30,7 @@ class ArsSweepSettings(GridSettings):
 
     # 128, not the grid's 256: the default sweep steps faster (docs/speed.md, the levers
     # table), and a world's arithmetic is the same bits at any chunk
-    chunk: int = flag(128, "rows per vmapped chunk on each device", positive=True,
-                      maximum=65536)
+    chunk: int = chunk_flag(128)
     episodes: int = flag(4, "training episodes per env (shared) or per push cell (per-push)",
                          positive=True, maximum=EPISODES_MAX)
     envs: int = flag(256, "envs learning in parallel (shared protocol)", positive=True,

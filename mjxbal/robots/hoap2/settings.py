@@ -3,7 +3,15 @@ from __future__ import annotations
 
 import dataclasses
 
-from mjxbal.settings import GridSettings, device_problem, devices_flag, flag, memory_problem, seed_flag
+from mjxbal.settings import (
+    GridSettings,
+    chunk_flag,
+    device_problem,
+    devices_flag,
+    flag,
+    memory_problem,
+    seed_flag,
+)
 
 EPISODE_BYTES = 256 << 10  # one pull episode's state and trace, generously
 
@@ -18,7 +26,7 @@ class Hoap2SweepSettings(GridSettings):
 
     resolution: float = flag(0.25, "impulse step, N·s", positive=True, maximum=100.0)
     max_impulse: float = flag(4.0, "largest impulse tried, N·s", positive=True, maximum=100.0)
-    chunk: int = flag(64, "rows per vmapped chunk on each device", positive=True, maximum=65536)
+    chunk: int = chunk_flag(64)
     horizon: float = flag(2.0, "seconds the robot must stay up after the push", positive=True,
                           maximum=600.0)
     push_time: float = 0.2      # s after the start
