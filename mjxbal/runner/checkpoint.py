@@ -18,6 +18,7 @@ from typing import Any
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from mjxbal.command import Refused
 from mjxbal.exported import source_digest
@@ -56,6 +57,16 @@ def _what_differs(what: str, saved: Any, now: dict[str, Any]) -> str:
         if rest == {k: v for k, v in now.items() if k != CODE_KEY}:
             return "mjxbal code (a file of the package changed since it was saved)"
     return what
+
+
+def _on_host(x: Any) -> Any:
+    """A leaf as orbax should get it: a numpy array. Given a device array split over
+    devices, orbax gathers each replica's slice with a jitted slice, compiled once per
+    shape (2-3 s of a sweep's first save). PRNG keys stay jax arrays (numpy has no key
+    dtype; orbax saves them with their implementation)."""
+    if isinstance(x, jax.Array) and jax.dtypes.issubdtype(x.dtype, jax.dtypes.prng_key):
+        return x
+    return np.asarray(x)
 
 
 class Checkpoint:
@@ -113,9 +124,9 @@ class Checkpoint:
         if not self.writer:
             self.done.update(done)
             return
-        leaves = jax.tree.leaves(tree)
         # orbax refuses zero-size arrays (mjx.Data has some); they carry no data anyway
-        flat = {f"leaf_{i:04d}": x for i, x in enumerate(leaves) if x.size}
+        flat = {f"leaf_{i:04d}": _on_host(x) for i, x in enumerate(jax.tree.leaves(tree))
+                if x.size}
         previous = self.dirs.get(name)
         fresh = f"{os.path.basename(self._path(name))}@{uuid.uuid4().hex[:12]}"
         self._ckpt.save(os.path.join(self.folder, fresh), flat)
